@@ -35,3 +35,69 @@ def pareto_front(points: np.ndarray) -> np.ndarray:
     points = np.asarray(points, dtype=np.float64)
     front = points[non_dominated(points)]
     return front[np.lexsort(tuple(front[:, k] for k in reversed(range(front.shape[1]))))]
+
+
+def _as_points(points: np.ndarray, name: str = "points") -> np.ndarray:
+    """Validate a ``(n_points, n_objectives)`` array of finite values and return it as float64."""
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] == 0:
+        raise ValueError(f"{name} must have shape (n_points, n_objectives), got {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise ValueError(f"{name} contain NaN or inf")
+    return points
+
+
+def hypervolume(points: np.ndarray, ref_point: np.ndarray | list[float]) -> float:
+    """
+    Hypervolume of a set of vector returns against a reference point (objectives maximised).
+
+    Points that do not strictly dominate the reference point enclose nothing and contribute nothing.
+
+    :param points: shape ``(n_points, n_objectives)``
+    :param ref_point: the reference point, shape ``(n_objectives,)``; the origin for D4MORL-style objectives
+    :return: the hypervolume (0 for an empty set)
+    """
+    import moocore
+
+    points = _as_points(points)
+    ref = np.asarray(ref_point, dtype=np.float64).reshape(-1)
+    if ref.shape[0] != points.shape[1]:
+        raise ValueError(f"ref_point has {ref.shape[0]} entries but points have {points.shape[1]} objectives")
+    if not np.all(np.isfinite(ref)):
+        raise ValueError("ref_point contains NaN or inf")
+    inside = np.all(points > ref, axis=1)
+    if not inside.any():
+        return 0.0
+    # moocore 0.3.2 negates a large input array in place when maximising, so it gets its own copy.
+    return float(moocore.hypervolume(np.array(points[inside], copy=True), ref=ref.copy(), maximise=True))
+
+
+def sparsity(points: np.ndarray) -> float:
+    """
+    Sparsity of the non-dominated points (lower is denser):
+    ``sum_i sum_j (P_i(j) - P_i(j + 1))^2 / (|P| - 1)`` with ``P_i`` objective ``i`` of the front, sorted.
+
+    :param points: shape ``(n_points, n_objectives)``; dominated points are dropped first
+    :return: the sparsity; 0 when the front has fewer than 2 points
+    """
+    points = _as_points(points)
+    front = points[non_dominated(points)]
+    if len(front) < 2:
+        return 0.0
+    gaps = np.diff(np.sort(front, axis=0), axis=0)
+    return float(np.sum(gaps**2) / (len(front) - 1))
+
+
+def expected_utility(preferences: np.ndarray, returns: np.ndarray) -> float:
+    """
+    Expected utility: the mean over preferences of ``w . R(w)``.
+
+    :param preferences: shape ``(n_preferences, n_objectives)``
+    :param returns: the (mean) vector return reached at each preference, same shape
+    :return: the expected utility
+    """
+    preferences = _as_points(preferences, "preferences")
+    returns = _as_points(returns, "returns")
+    if preferences.shape != returns.shape:
+        raise ValueError(f"preferences {preferences.shape} and returns {returns.shape} must have the same shape")
+    return float(np.mean(np.sum(preferences * returns, axis=1)))
