@@ -1,0 +1,109 @@
+"""The offline vector-reward buffer: a whole dataset as tensors on the model's device, sampled with preferences."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import torch as th
+
+from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.preferences import augment_preferences, sample_near_preferences
+
+
+class PreferenceBatch(NamedTuple):
+    """One training batch; every field is a tensor with ``batch`` rows."""
+
+    observations: th.Tensor  #: normalised states
+    actions: th.Tensor  #: data actions, scaled to [-1, 1]
+    next_observations: th.Tensor  #: normalised next states
+    rewards: th.Tensor  #: raw vector rewards, ``(batch, n_objectives)``
+    dones: th.Tensor  #: 1.0 for true terminals (no bootstrapping), ``(batch, 1)``
+    preferences: th.Tensor  #: target preferences w drawn from P(w | tau), ``(batch, n_objectives)``
+    bc_weights: th.Tensor  #: w_bc drawn from U(w_bc_min, 1), ``(batch, 1)``
+    augmented_preferences: th.Tensor  #: w_hat, ``(batch, n_objectives + 1)``
+
+
+class OfflineMOBuffer:
+    """
+    The dataset's transitions, normalised once and held on the device, with each transition's trajectory
+    preference, sampled "trajectory first": a transition of trajectory tau gets a target preference from
+    ``P(w | tau)`` (PrefID filtering with threshold ``theta``) and a behaviour-cloning weight from
+    ``U(bc_weight_min, 1)``. A whole batch is drawn at once.
+
+    :param dataset: the offline data
+    :param obs_mean: state mean used for normalisation
+    :param obs_std: state scale used for normalisation (already including its epsilon)
+    :param device: where the tensors live
+    :param theta: PrefID threshold (0: exactly the behaviour preference; >= 0.5: the whole simplex)
+    :param bc_weight_min: lower bound of the behaviour-cloning weight
+    :param use_dataset_preferences: take the behaviour preferences stored in the dataset instead of the
+        ``R(tau) / ||R(tau)||_1`` estimate (the paper's setting assumes they are unknown)
+    :param seed: seed of the buffer's own random generator
+    """
+
+    def __init__(
+        self,
+        dataset: MODataset,
+        obs_mean: np.ndarray,
+        obs_std: np.ndarray,
+        device: th.device | str = "cpu",
+        theta: float = 0.0,
+        bc_weight_min: float = 0.2,
+        use_dataset_preferences: bool = False,
+        seed: int | None = None,
+    ) -> None:
+        if not 0.0 <= bc_weight_min <= 1.0:
+            raise ValueError(f"bc_weight_min must lie in [0, 1], got {bc_weight_min}")
+        if theta < 0:
+            raise ValueError(f"theta must be >= 0, got {theta}")
+        self.device = th.device(device)
+        self.theta = theta
+        self.bc_weight_min = bc_weight_min
+        self.n_objectives = dataset.n_objectives
+        self.size = dataset.n_transitions
+
+        if use_dataset_preferences:
+            if dataset.behaviour_preferences is None:
+                raise ValueError("use_dataset_preferences=True but the dataset stores no behaviour preferences")
+            trajectory_preferences = np.asarray(dataset.behaviour_preferences, dtype=np.float64)
+            trajectory_preferences = trajectory_preferences / trajectory_preferences.sum(axis=1, keepdims=True)
+        else:
+            trajectory_preferences = dataset.estimated_preferences()
+        low, high = dataset.action_low, dataset.action_high
+
+        def tensor(array: np.ndarray) -> th.Tensor:
+            return th.as_tensor(np.ascontiguousarray(array, dtype=np.float32), device=self.device)
+
+        self.observations = tensor((dataset.observations - obs_mean) / obs_std)
+        self.next_observations = tensor((dataset.next_observations - obs_mean) / obs_std)
+        self.actions = tensor(2.0 * (dataset.actions - low) / (high - low) - 1.0)
+        self.rewards = tensor(dataset.rewards)
+        self.dones = tensor(dataset.terminals.reshape(-1, 1))
+        self.trajectory_ids = th.as_tensor(dataset.trajectory_ids(), device=self.device)
+        self.trajectory_preferences = tensor(trajectory_preferences)
+        self.generator = th.Generator(device=self.device)
+        self.generator.manual_seed(int(np.random.SeedSequence(seed).generate_state(1)[0]))
+
+    def sample(self, batch_size: int) -> PreferenceBatch:
+        """
+        Draw ``batch_size`` transitions uniformly, with a target preference and a w_bc for each.
+
+        :param batch_size: number of transitions
+        """
+        indices = th.randint(0, self.size, (batch_size,), device=self.device, generator=self.generator)
+        anchors = self.trajectory_preferences[self.trajectory_ids[indices]]
+        preferences = sample_near_preferences(anchors, self.theta, generator=self.generator)
+        bc_weights = th.empty(batch_size, 1, device=self.device).uniform_(
+            self.bc_weight_min, 1.0, generator=self.generator
+        )
+        return PreferenceBatch(
+            observations=self.observations[indices],
+            actions=self.actions[indices],
+            next_observations=self.next_observations[indices],
+            rewards=self.rewards[indices],
+            dones=self.dones[indices],
+            preferences=preferences,
+            bc_weights=bc_weights,
+            augmented_preferences=augment_preferences(preferences, bc_weights),
+        )

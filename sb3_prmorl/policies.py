@@ -1,0 +1,391 @@
+"""Preference-conditioned policies of PRMORL: a vector critic ensemble and three regularised actors.
+
+Every network sees the z-scored state and the augmented preference ``w_hat = ((1 - w_bc) * w, w_bc)``. Actions
+live in ``[-1, 1]`` inside the policy; the algorithm rescales them to the environment's bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from torch import nn
+from torch.nn import functional as F
+
+from sb3_prmorl.diffusion import GaussianDiffusion
+
+#: Added to the dataset's state standard deviation before dividing (SPEC).
+OBS_STD_EPS = 1e-3
+
+
+def mlp(input_dim: int, output_dim: int, net_arch: Sequence[int], activation: type[nn.Module]) -> nn.Sequential:
+    """A plain MLP: ``Linear`` layers of the given widths with ``activation`` between them."""
+    layers: list[nn.Module] = []
+    for width in net_arch:
+        layers += [nn.Linear(input_dim, width), activation()]
+        input_dim = width
+    layers.append(nn.Linear(input_dim, output_dim))
+    return nn.Sequential(*layers)
+
+
+class EnsembleLinear(nn.Module):
+    """
+    ``n_members`` independent linear layers evaluated as one batched matrix multiply.
+
+    :param n_members: ensemble size
+    :param in_features: input size
+    :param out_features: output size
+    """
+
+    def __init__(self, n_members: int, in_features: int, out_features: int) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(th.empty(n_members, in_features, out_features))
+        self.bias = nn.Parameter(th.empty(n_members, 1, out_features))
+        # The initialisation of nn.Linear, member by member.
+        bound = 1.0 / math.sqrt(in_features)
+        nn.init.uniform_(self.weight, -bound, bound)
+        nn.init.uniform_(self.bias, -bound, bound)
+
+    def forward(self, x: th.Tensor, members: slice = slice(None), detach_params: bool = False) -> th.Tensor:
+        """
+        :param x: shape ``(batch, in)`` (shared by all members) or ``(members, batch, in)``
+        :param members: which members to evaluate
+        :param detach_params: use the weights without tracking gradients to them
+        :return: shape ``(members, batch, out)``
+        """
+        weight, bias = self.weight[members], self.bias[members]
+        if detach_params:
+            weight, bias = weight.detach(), bias.detach()
+        if x.dim() == 2:
+            return th.matmul(x, weight) + bias
+        return th.baddbmm(bias, x, weight)
+
+
+class VectorCritic(nn.Module):
+    """
+    An ensemble of vector-valued Q networks ``Q(s, a, w_hat) -> R^n_objectives``, all members in one computation.
+
+    :param input_dim: size of ``[state, action, w_hat]``
+    :param n_objectives: number of objectives (the output size)
+    :param n_critics: ensemble size
+    :param net_arch: hidden widths
+    """
+
+    def __init__(self, input_dim: int, n_objectives: int, n_critics: int = 2, net_arch: Sequence[int] = (400,) * 3):
+        super().__init__()
+        widths = [input_dim, *net_arch, n_objectives]
+        self.layers = nn.ModuleList(
+            EnsembleLinear(n_critics, i, o) for i, o in zip(widths[:-1], widths[1:], strict=True)
+        )
+        self.n_critics = n_critics
+
+    def forward(self, inputs: th.Tensor, members: slice = slice(None), detach_params: bool = False) -> th.Tensor:
+        """
+        :param inputs: ``[normalised state, action, w_hat]``, shape ``(batch, input_dim)``
+        :param members: the members to evaluate (``slice(0, 1)`` for the first only)
+        :param detach_params: block gradients to the critic weights (the actor update)
+        :return: shape ``(members, batch, n_objectives)``
+        """
+        x = inputs
+        for index, layer in enumerate(self.layers):
+            x = layer(x, members, detach_params)
+            if index < len(self.layers) - 1:
+                x = F.mish(x)
+        return x
+
+
+class MSEActor(nn.Module):
+    """
+    Deterministic actor ``pi(s, w_hat)`` regularised by the squared distance to the data action (TD3+BC).
+
+    :param condition_dim: size of ``[state, w_hat]``
+    :param action_dim: action size
+    :param net_arch: hidden widths (ReLU)
+    """
+
+    def __init__(self, condition_dim: int, action_dim: int, net_arch: Sequence[int] = (400,) * 3) -> None:
+        super().__init__()
+        self.net = mlp(condition_dim, action_dim, net_arch, nn.ReLU)
+
+    def sample(self, condition: th.Tensor, deterministic: bool = True) -> th.Tensor:
+        """The action (the same with or without ``deterministic``)."""
+        return th.tanh(self.net(condition))
+
+    def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Per-sample ``||pi(s) - a||^2``, averaged over action dimensions (TD3+BC's scale), shape ``(batch,)``."""
+        return (self.sample(condition) - actions).pow(2).mean(dim=1)
+
+
+class CVAEActor(nn.Module):
+    """
+    A conditional VAE over actions whose decoder is the policy.
+
+    :param condition_dim: size of ``[state, w_hat]``
+    :param action_dim: action size
+    :param net_arch: hidden widths of encoder and decoder (ReLU)
+    :param latent_dim: latent size (``None``: ``2 * action_dim``)
+    :param kl_weight: weight of the KL term in the behaviour-cloning loss
+    :param latent_clip: latent samples are clipped to ``[-latent_clip, latent_clip]`` when acting
+    """
+
+    def __init__(
+        self,
+        condition_dim: int,
+        action_dim: int,
+        net_arch: Sequence[int] = (750, 750),
+        latent_dim: int | None = None,
+        kl_weight: float = 0.5,
+        latent_clip: float = 0.5,
+    ) -> None:
+        super().__init__()
+        self.latent_dim = latent_dim or 2 * action_dim
+        self.kl_weight = kl_weight
+        self.latent_clip = latent_clip
+        self.encoder = mlp(condition_dim + action_dim, 2 * self.latent_dim, net_arch, nn.ReLU)
+        self.decoder = mlp(condition_dim + self.latent_dim, action_dim, net_arch, nn.ReLU)
+
+    def decode(self, condition: th.Tensor, latent: th.Tensor) -> th.Tensor:
+        """Actions for the given latents."""
+        return th.tanh(self.decoder(th.cat((condition, latent), dim=1)))
+
+    def sample(self, condition: th.Tensor, deterministic: bool = False) -> th.Tensor:
+        """Decode ``z ~ N(0, I)`` clipped to ``+-latent_clip``, or ``z = 0`` when ``deterministic``."""
+        shape = (condition.shape[0], self.latent_dim)
+        if deterministic:
+            latent = th.zeros(shape, device=condition.device)
+        else:
+            latent = th.randn(shape, device=condition.device).clamp(-self.latent_clip, self.latent_clip)
+        return self.decode(condition, latent)
+
+    def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Per-sample reconstruction error plus ``kl_weight`` times the KL to N(0, I), shape ``(batch,)``."""
+        mean, log_std = self.encoder(th.cat((condition, actions), dim=1)).chunk(2, dim=1)
+        log_std = log_std.clamp(-4.0, 15.0)
+        latent = mean + log_std.exp() * th.randn_like(mean)
+        reconstruction = (self.decode(condition, latent) - actions).pow(2).mean(dim=1)
+        kl = -0.5 * (1.0 + 2.0 * log_std - mean.pow(2) - (2.0 * log_std).exp()).mean(dim=1)
+        return reconstruction + self.kl_weight * kl
+
+
+class DiffusionActor(GaussianDiffusion):
+    """A diffusion policy over actions conditioned on ``[state, w_hat]``; its BC term is the epsilon loss."""
+
+    def sample(self, condition: th.Tensor, deterministic: bool = False) -> th.Tensor:  # type: ignore[override]
+        """One action per row from the reverse chain (the chain is stochastic either way)."""
+        return super().sample(condition)
+
+    def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Per-sample epsilon-prediction loss, shape ``(batch,)``."""
+        return self.loss(actions, condition)
+
+
+class PRMORLPolicy(BasePolicy):
+    """
+    The base of PRMORL's policies: state statistics, a preference-conditioned actor and vector critic, their
+    targets and optimisers. Subclasses choose the actor (the regulariser).
+
+    :param observation_space: observation space
+    :param action_space: action space (a Box)
+    :param lr_schedule: learning-rate schedule
+    :param n_objectives: number of objectives
+    :param n_critics: critic ensemble size
+    :param critic_arch: critic hidden widths (Mish)
+    :param actor_kwargs: keyword arguments of the actor class
+    :param optimizer_class: optimiser of actor and critic
+    :param optimizer_kwargs: its keyword arguments
+    """
+
+    actor_class: ClassVar[type[nn.Module]]
+    #: How the target actor follows the actor: "polyak" (every step, rate tau) or "ema" (Diffusion-QL's schedule).
+    actor_target_update: ClassVar[str] = "polyak"
+    #: The default behaviour-cloning scale eta on D4MORL (SPEC).
+    default_bc_scale: ClassVar[float]
+    #: The default gradient-norm clip (SPEC).
+    default_max_grad_norm: ClassVar[float] = 100.0
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        n_objectives: int = 2,
+        n_critics: int = 2,
+        critic_arch: Sequence[int] = (400, 400, 400),
+        actor_kwargs: dict[str, Any] | None = None,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            normalize_images=False,
+            squash_output=True,
+        )
+        if not isinstance(action_space, spaces.Box):
+            raise ValueError(f"PRMORL needs a continuous (Box) action space, got {action_space}")
+        self.n_objectives = n_objectives
+        self.n_critics = n_critics
+        self.critic_arch = list(critic_arch)
+        self.actor_kwargs = dict(actor_kwargs or {})
+        self.obs_dim = int(np.prod(observation_space.shape))
+        self.action_dim = int(np.prod(action_space.shape))
+        self.register_buffer("obs_mean", th.zeros(self.obs_dim))
+        self.register_buffer("obs_std", th.ones(self.obs_dim))
+        self._build(lr_schedule)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        condition_dim = self.obs_dim + self.n_objectives + 1
+        critic_dim = condition_dim + self.action_dim
+        self.actor = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
+        self.actor_target = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
+        self.critic_target = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        # Targets are only ever updated by copying, never by gradients.
+        self.actor_target.requires_grad_(False)
+        self.critic_target.requires_grad_(False)
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+        self.actor_target.train(False)
+        self.critic_target.train(False)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            n_objectives=self.n_objectives,
+            n_critics=self.n_critics,
+            critic_arch=self.critic_arch,
+            actor_kwargs=self.actor_kwargs,
+            optimizer_class=self.optimizer_class,
+            optimizer_kwargs=self.optimizer_kwargs,
+            lr_schedule=lambda _: 0.0,  # only needed to build optimisers, whose state is loaded separately
+        )
+        return data
+
+    # --- inputs -------------------------------------------------------------------------------------------
+
+    def set_observation_statistics(self, mean: np.ndarray, std: np.ndarray) -> None:
+        """
+        Store the dataset's state statistics; the networks see ``(s - mean) / (std + 1e-3)``.
+
+        :param mean: per-dimension mean, shape ``(obs_dim,)``
+        :param std: per-dimension standard deviation, shape ``(obs_dim,)``
+        """
+        self.obs_mean.copy_(th.as_tensor(np.asarray(mean).reshape(-1), dtype=th.float32))
+        self.obs_std.copy_(th.as_tensor(np.asarray(std).reshape(-1), dtype=th.float32) + OBS_STD_EPS)
+
+    def normalize_observation(self, observations: th.Tensor) -> th.Tensor:
+        """Z-score raw observations with the stored dataset statistics."""
+        return (observations - self.obs_mean) / self.obs_std
+
+    @staticmethod
+    def critic_input(conditions: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``[state, w_hat, action]`` from the actor's condition ``[state, w_hat]``."""
+        return th.cat((conditions, actions), dim=1)
+
+    # --- acting -------------------------------------------------------------------------------------------
+
+    def target_actions(self, conditions: th.Tensor) -> th.Tensor:
+        """Next actions for the critic target, from the target actor."""
+        return self.actor_target.sample(conditions)
+
+    def act(self, conditions: th.Tensor, preferences: th.Tensor, deterministic: bool = True) -> th.Tensor:
+        """
+        Actions in ``[-1, 1]``.
+
+        :param conditions: ``[normalised state, w_hat]``, shape ``(batch, obs_dim + n_objectives + 1)``
+        :param preferences: the objective preferences ``w`` (simplex rows), shape ``(batch, n_objectives)``
+        :param deterministic: act deterministically
+        """
+        return self.actor.sample(conditions, deterministic=deterministic)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
+        raise TypeError(
+            "PRMORL policies act for a preference: use PRMORL.predict(observation, preference) "
+            "or policy.act(conditions, preferences)"
+        )
+
+
+class MSEPolicy(PRMORLPolicy):
+    """
+    PRMORL with the TD3+BC regulariser: a deterministic actor (3 x 400 ReLU, tanh output) and a squared-error
+    behaviour-cloning term. Target actions get TD3's clipped smoothing noise.
+
+    :param target_policy_noise: std of the target smoothing noise
+    :param target_noise_clip: clip of the target smoothing noise
+    """
+
+    actor_class = MSEActor
+    default_bc_scale = 50.0
+
+    def __init__(self, *args: Any, target_policy_noise: float = 0.2, target_noise_clip: float = 0.5, **kwargs: Any):
+        self.target_policy_noise = target_policy_noise
+        self.target_noise_clip = target_noise_clip
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(target_policy_noise=self.target_policy_noise, target_noise_clip=self.target_noise_clip)
+        return data
+
+    def target_actions(self, conditions: th.Tensor) -> th.Tensor:
+        actions = self.actor_target.sample(conditions)
+        noise = (th.randn_like(actions) * self.target_policy_noise).clamp(
+            -self.target_noise_clip, self.target_noise_clip
+        )
+        return (actions + noise).clamp(-1.0, 1.0)
+
+
+class CVAEPolicy(PRMORLPolicy):
+    """PRMORL with the CVAE regulariser: encoder and decoder 750-750, latent 2 x act_dim, KL weight 0.5."""
+
+    actor_class = CVAEActor
+    default_bc_scale = 200.0
+
+
+class DiffusionPolicy(PRMORLPolicy):
+    """
+    PRMORL with the diffusion regulariser (Diffusion-QL): an epsilon-prediction denoiser, T = 5 VP steps. Acting
+    draws ``n_action_candidates`` actions per state and keeps the one with the highest ``min_i w . Q_i``
+    (deterministic) or samples one in proportion to the softmax of those values (stochastic).
+
+    :param n_action_candidates: number of candidate actions per state when acting
+    """
+
+    actor_class = DiffusionActor
+    actor_target_update = "ema"
+    default_bc_scale = 100.0
+    default_max_grad_norm = 5.0
+
+    def __init__(self, *args: Any, n_action_candidates: int = 50, **kwargs: Any) -> None:
+        self.n_action_candidates = n_action_candidates
+        super().__init__(*args, **kwargs)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(n_action_candidates=self.n_action_candidates)
+        return data
+
+    def act(self, conditions: th.Tensor, preferences: th.Tensor, deterministic: bool = True) -> th.Tensor:
+        batch, n = conditions.shape[0], self.n_action_candidates
+        # All candidates of all states in one reverse chain and one critic call.
+        repeated = conditions.repeat_interleave(n, dim=0)
+        candidates = self.actor.sample(repeated)
+        values = self.critic(self.critic_input(repeated, candidates))  # (critics, batch * n, objectives)
+        scores = (values * preferences.repeat_interleave(n, dim=0)).sum(dim=-1).min(dim=0).values.view(batch, n)
+        if deterministic:
+            choice = scores.argmax(dim=1)
+        else:
+            choice = th.multinomial(F.softmax(scores, dim=1), 1).squeeze(1)
+        return candidates.view(batch, n, -1)[th.arange(batch, device=conditions.device), choice]
