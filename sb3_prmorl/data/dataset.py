@@ -193,7 +193,11 @@ class MODataset:
         """
         indices = np.asarray(indices, dtype=np.int64)
         starts, lengths = self.trajectory_starts[indices], self.trajectory_lengths[indices]
-        rows = np.concatenate([np.arange(s, s + n) for s, n in zip(starts, lengths)]) if len(indices) else np.zeros(0, int)
+        rows = (
+            np.concatenate([np.arange(s, s + n) for s, n in zip(starts, lengths, strict=True)])
+            if len(indices)
+            else np.zeros(0, int)
+        )
         return MODataset(
             observations=self.observations[rows],
             actions=self.actions[rows],
@@ -246,6 +250,16 @@ class MODataset:
                 f"{source}: trajectory lengths sum to {int(self.trajectory_lengths.sum())} "
                 f"(min {int(self.trajectory_lengths.min())}) but there are {n} transitions"
             )
+        # An episode end inside a trajectory means the lengths and the end flags disagree.
+        inner = np.ones(n, dtype=bool)
+        inner[np.cumsum(self.trajectory_lengths) - 1] = False
+        for key, flags in (("terminals", self.terminals), ("timeouts", self.timeouts)):
+            if (flags & inner).any():
+                row = int(np.flatnonzero(flags & inner)[0])
+                raise DatasetError(
+                    f"{source}: '{key}' is set at transition {row}, which is not the last step of its trajectory "
+                    f"(trajectory lengths and episode ends disagree)"
+                )
         for key, array in two_d.items():
             finite = np.isfinite(array)
             if not finite.all():

@@ -1,0 +1,57 @@
+"""Small random datasets and an equality check, shared by the data-format tests."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sb3_prmorl.data import MODataset
+
+
+def random_dataset(
+    lengths: tuple[int, ...] = (5, 3, 7),
+    obs_dim: int = 3,
+    act_dim: int = 2,
+    n_objectives: int = 2,
+    seed: int = 0,
+    with_preferences: bool = True,
+    ends: tuple[str, ...] | None = None,
+) -> MODataset:
+    """
+    A valid dataset of random numbers; ``ends[i]`` is ``"terminal"``, ``"timeout"`` or ``"none"`` for
+    trajectory i (default: alternate terminal and timeout).
+    """
+    rng = np.random.default_rng(seed)
+    n = sum(lengths)
+    ends = ends or tuple("terminal" if i % 2 == 0 else "timeout" for i in range(len(lengths)))
+    terminals = np.zeros(n, dtype=bool)
+    timeouts = np.zeros(n, dtype=bool)
+    last = np.cumsum(lengths) - 1
+    for end, row in zip(ends, last, strict=True):
+        terminals[row] = end == "terminal"
+        timeouts[row] = end == "timeout"
+    preferences = rng.dirichlet(np.ones(n_objectives), size=len(lengths)) if with_preferences else None
+    return MODataset(
+        observations=rng.normal(size=(n, obs_dim)),
+        actions=rng.uniform(-1, 1, size=(n, act_dim)),
+        rewards=rng.uniform(0, 2, size=(n, n_objectives)),
+        next_observations=rng.normal(size=(n, obs_dim)),
+        terminals=terminals,
+        timeouts=timeouts,
+        trajectory_lengths=np.array(lengths),
+        behaviour_preferences=preferences,
+        env_id="MO-Toy-v0",
+        metadata={"made_by": "random_dataset", "seed": seed},
+    )
+
+
+def assert_same_data(a: MODataset, b: MODataset) -> None:
+    """The arrays of two datasets are equal (metadata and env id not compared)."""
+    for key in ("observations", "actions", "rewards", "next_observations", "terminals", "timeouts"):
+        np.testing.assert_array_equal(getattr(a, key), getattr(b, key), err_msg=key)
+    np.testing.assert_array_equal(a.trajectory_lengths, b.trajectory_lengths)
+    np.testing.assert_array_equal(a.action_low, b.action_low)
+    np.testing.assert_array_equal(a.action_high, b.action_high)
+    if a.behaviour_preferences is None:
+        assert b.behaviour_preferences is None
+    else:
+        np.testing.assert_array_equal(a.behaviour_preferences, b.behaviour_preferences)
