@@ -1,0 +1,65 @@
+"""save then load predicts the same actions, keeps training going, and refuses files that are not PRMORL models."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import TD3
+
+from sb3_prmorl import PRMORL
+from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+
+
+@pytest.mark.parametrize("policy", ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy"])
+def test_same_predictions_after_load(policy, tmp_path):
+    dataset = tradeoff_dataset(n_trajectories=200)
+    model = PRMORL(policy, dataset=dataset, batch_size=32, seed=0, policy_kwargs=small_policy_kwargs(policy))
+    model.learn(30)
+    model.save(tmp_path / "model")
+    loaded = PRMORL.load(tmp_path / "model.zip")
+    observations = dataset.observations[:16]
+    preferences = np.random.default_rng(0).dirichlet(np.ones(2), size=16)
+    for deterministic in (True, False):
+        th.manual_seed(5)
+        expected, _ = model.predict(observations, preferences, deterministic=deterministic)
+        th.manual_seed(5)
+        actual, _ = loaded.predict(observations, preferences, deterministic=deterministic)
+        np.testing.assert_array_equal(actual, expected)
+    for name in ("obs_mean", "obs_std"):
+        np.testing.assert_array_equal(getattr(loaded.policy, name).numpy(), getattr(model.policy, name).numpy())
+    saved = json.loads(zipfile.ZipFile(tmp_path / "model.zip").read("data"))
+    assert "dataset" not in saved and "replay_buffer" not in saved
+
+
+def test_training_continues_after_load(tmp_path):
+    dataset = tradeoff_dataset(n_trajectories=200)
+    model = PRMORL("MSEPolicy", dataset=dataset, batch_size=32, seed=0, policy_kwargs=small_policy_kwargs("MSEPolicy"))
+    model.learn(10)
+    model.save(tmp_path / "model.zip")
+    loaded = PRMORL.load(tmp_path / "model.zip")
+    with pytest.raises(RuntimeError, match="no dataset"):
+        loaded.learn(5)
+    loaded = PRMORL.load(tmp_path / "model.zip", dataset=dataset)
+    before = [p.detach().clone() for p in loaded.critic.parameters()]
+    loaded.learn(5, reset_num_timesteps=False)
+    assert loaded.num_timesteps == 15
+    assert any(not th.equal(a, b) for a, b in zip(before, loaded.critic.parameters(), strict=True))
+
+
+def test_refuses_files_that_are_not_prmorl_models(tmp_path):
+    text = tmp_path / "notes.zip"
+    text.write_text("not a zip")
+    with pytest.raises(ValueError, match="not a zip"):
+        PRMORL.load(text)
+    other = tmp_path / "other.zip"
+    with zipfile.ZipFile(other, "w") as archive:
+        archive.writestr("readme.txt", "hello")
+    with pytest.raises(ValueError, match="no 'data'"):
+        PRMORL.load(other)
+    TD3("MlpPolicy", "Pendulum-v1", policy_kwargs={"net_arch": [8]}).save(tmp_path / "td3.zip")
+    with pytest.raises(ValueError, match="not a PRMORL model"):
+        PRMORL.load(tmp_path / "td3.zip")
+    with pytest.raises(FileNotFoundError):
+        PRMORL.load(tmp_path / "missing.zip")
