@@ -1,0 +1,35 @@
+"""Importing sb3_prmorl.envs registers the ids; make_env is quiet and names unknown ids."""
+
+import gymnasium
+import pytest
+
+import sb3_prmorl.envs
+from sb3_prmorl.envs import MO_ENV_SPECS, make_env, register_envs
+
+
+def test_ids_registered_on_import() -> None:
+    env = gymnasium.make("MO-HalfCheetah-v2")
+    assert env.spec.id == "MO-HalfCheetah-v2"
+    assert isinstance(env.unwrapped, sb3_prmorl.envs.MOHalfCheetahEnv)
+    for env_id, spec in MO_ENV_SPECS.items():
+        assert gymnasium.spec(env_id).max_episode_steps == spec.max_episode_steps
+
+
+def test_register_is_idempotent() -> None:
+    register_envs()
+    register_envs()
+    assert gymnasium.spec("MO-Swimmer-v2").entry_point == MO_ENV_SPECS["MO-Swimmer-v2"].entry_point
+
+
+def test_make_env_unknown_id() -> None:
+    with pytest.raises(ValueError, match="unknown env id 'MO-Nothing-v0'"):
+        make_env("MO-Nothing-v0")
+
+
+def test_make_env_silences_settotalmass_only(capfd: pytest.CaptureFixture[str]) -> None:
+    for _ in range(3):
+        make_env("MO-HalfCheetah-v2")
+    assert "settotalmass" not in capfd.readouterr().err
+    # Outside env creation, MuJoCo's stderr is untouched.
+    gymnasium.make("HalfCheetah-v5")
+    assert "settotalmass" in capfd.readouterr().err
