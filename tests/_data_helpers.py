@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import pickle
+import sys
+import types
+from pathlib import Path
+
 import numpy as np
 
 from sb3_prmorl.data import MODataset
@@ -55,3 +60,37 @@ def assert_same_data(a: MODataset, b: MODataset) -> None:
         assert b.behaviour_preferences is None
     else:
         np.testing.assert_array_equal(a.behaviour_preferences, b.behaviour_preferences)
+
+
+def write_running_mean_std_pickle(path: Path, stats: dict[str, tuple[np.ndarray, np.ndarray, float]]) -> Path:
+    """
+    Write ``{key: RunningMeanStd(mean, var, count)}`` the way PGMORL did: objects of the class
+    ``baselines.common.running_mean_std.RunningMeanStd`` (faked in ``sys.modules`` while pickling).
+    """
+    module = types.ModuleType("baselines.common.running_mean_std")
+
+    class RunningMeanStdOriginal:
+        pass
+
+    RunningMeanStdOriginal.__module__ = module.__name__
+    RunningMeanStdOriginal.__qualname__ = RunningMeanStdOriginal.__name__ = "RunningMeanStd"
+    module.RunningMeanStd = RunningMeanStdOriginal
+    names = ["baselines", "baselines.common", "baselines.common.running_mean_std"]
+    saved = {name: sys.modules.get(name) for name in names}
+    try:
+        for name in names[:-1]:
+            sys.modules[name] = types.ModuleType(name)
+        sys.modules[names[-1]] = module
+        objects = {}
+        for key, (mean, var, count) in stats.items():
+            rms = RunningMeanStdOriginal()
+            rms.mean, rms.var, rms.count = mean, var, count
+            objects[key] = rms
+        path.write_bytes(pickle.dumps(objects, protocol=3))
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                sys.modules.pop(name, None)
+            else:
+                sys.modules[name] = value
+    return path

@@ -2,49 +2,21 @@
 
 from __future__ import annotations
 
-import pickle
-import sys
-import types
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from sb3_prmorl.data.safe_pickle import PGMORL_GLOBALS, RunningMeanStd, UnsafePickleError, load_pickle
+from tests._data_helpers import write_running_mean_std_pickle
 
 SHARED = Path("/work/shared/pgmorl/HalfCheetah-v2/EP_env_params_0.pkl")
 
 
 def _baselines_style_pickle(tmp_path: Path) -> Path:
-    # Build the pickle the way baselines wrote it: an object of baselines.common.running_mean_std.RunningMeanStd.
-    module = types.ModuleType("baselines.common.running_mean_std")
-
-    class RunningMeanStdOriginal:
-        pass
-
-    RunningMeanStdOriginal.__module__ = module.__name__
-    RunningMeanStdOriginal.__qualname__ = RunningMeanStdOriginal.__name__ = "RunningMeanStd"
-    module.RunningMeanStd = RunningMeanStdOriginal
-    names = ["baselines", "baselines.common", "baselines.common.running_mean_std"]
-    saved = {name: sys.modules.get(name) for name in names}
-    try:
-        for name in names[:-1]:
-            sys.modules[name] = types.ModuleType(name)
-        sys.modules[names[-1]] = module
-        stats = {}
-        for key, shape in (("ob_rms", (4,)), ("ret_rms", ()), ("obj_rms", (2,))):
-            rms = RunningMeanStdOriginal()
-            rms.mean, rms.var, rms.count = np.full(shape, 0.5), np.full(shape, 2.0), 10.0
-            stats[key] = rms
-        path = tmp_path / "EP_env_params_0.pkl"
-        path.write_bytes(pickle.dumps(stats, protocol=3))
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                sys.modules.pop(name, None)
-            else:
-                sys.modules[name] = value
-    return path
+    shapes = {"ob_rms": (4,), "ret_rms": (), "obj_rms": (2,)}
+    stats = {key: (np.full(shape, 0.5), np.full(shape, 2.0), 10.0) for key, shape in shapes.items()}
+    return write_running_mean_std_pickle(tmp_path / "EP_env_params_0.pkl", stats)
 
 
 def test_running_mean_std_maps_to_the_stand_in(tmp_path):
