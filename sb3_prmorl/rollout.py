@@ -1,0 +1,368 @@
+"""
+Batched episodes: many seeded episodes of one env, stepped together, with one policy call per time step.
+
+Evaluation (101 preferences x 5 episodes) and weight adaptation run hundreds of short episodes at once.
+:func:`run_episodes` resets one env per seed, asks the policy for the actions of every running episode in
+one call, and lets finished episodes drop out. Two backends step the envs:
+
+- ``"gymnasium"``: a Python loop over Gymnasium envs; works for any registered vector-reward env.
+- ``"mujoco"``: MuJoCo's own batched stepping (``mujoco.rollout.Rollout``, several threads) for the
+  :class:`~sb3_prmorl.envs.MOMujocoMixin` envs whose step depends on ``qpos`` / ``qvel`` only (every
+  ``MO-*`` / ``MOSB-*`` id but ``MO-Ant-v2``). Each env is still reset through Gymnasium (its seeded initial
+  state); observations, objectives and termination are then computed from the returned physics states by
+  the env's own batched functions, so the results equal the ``"gymnasium"`` backend's bit for bit.
+
+``"auto"`` takes ``"mujoco"`` where it applies. Envs are kept in a cache between calls (creating a MuJoCo
+env takes milliseconds; see :func:`clear_env_cache`), and each is reset with its seed before use.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium
+import mujoco
+import mujoco.rollout
+import numpy as np
+from tqdm.auto import tqdm
+
+from sb3_prmorl.envs import MOMujocoMixin, make_env
+
+#: The accepted values of ``backend``.
+BACKENDS = ("auto", "gymnasium", "mujoco")
+
+#: Threads of MuJoCo's batched stepping.
+DEFAULT_NTHREAD = 2
+
+Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+_FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+_CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
+
+_ENV_CACHE: dict[tuple[str, int | None, str], list[gymnasium.Env]] = {}
+
+
+@dataclass
+class EpisodeBatch:
+    """
+    The outcome of :func:`run_episodes`, one row per seed.
+
+    :param returns: undiscounted vector returns, shape ``(n_episodes, n_objectives)``, float64
+    :param lengths: episode lengths, shape ``(n_episodes,)``, int64
+    :param trajectories: with ``record=True``, one dict per episode with ``observations``, ``actions``
+        (clipped to the action bounds), ``rewards`` ``(T, n_objectives)``, ``next_observations``,
+        ``terminals`` (true terminal states only) and ``timeouts`` (time-limit ends); else ``None``
+    """
+
+    returns: np.ndarray
+    lengths: np.ndarray
+    trajectories: list[dict[str, np.ndarray]] | None = None
+
+
+def clear_env_cache() -> None:
+    """Close and forget the envs that :class:`BatchedMOEnv` keeps between calls."""
+    for envs in _ENV_CACHE.values():
+        for env in envs:
+            env.close()
+    _ENV_CACHE.clear()
+
+
+def _cached_envs(env_id: str, n_envs: int, max_steps: int | None, env_kwargs: dict[str, Any]) -> list[gymnasium.Env]:
+    """``n_envs`` envs of one configuration, from the cache where possible."""
+    key = (env_id, max_steps, repr(sorted(env_kwargs.items())))
+    envs = _ENV_CACHE.setdefault(key, [])
+    make_kwargs = dict(env_kwargs) if max_steps is None else {**env_kwargs, "max_episode_steps": max_steps}
+    while len(envs) < n_envs:
+        envs.append(make_env(env_id, **make_kwargs))
+    return envs[:n_envs]
+
+
+def _batched_physics_problem(env: gymnasium.Env) -> str | None:
+    """Why the ``"mujoco"`` backend cannot step this env, or ``None`` when it can."""
+    base = env.unwrapped
+    if not isinstance(base, MOMujocoMixin):
+        return f"{type(base).__name__} is not an sb3_prmorl MuJoCo env"
+    if not base.state_only:
+        return f"{type(base).__name__}'s objectives depend on more than qpos and qvel"
+    if base.solver_warmstart:
+        return "it was made with solver_warmstart=True (the warm start is not part of the batched state)"
+    return None
+
+
+class BatchedMOEnv:
+    """
+    A set of envs of one id, reset with one seed each and stepped together; episodes may end at different
+    times, and :meth:`step` then moves only the envs named in ``indices``.
+
+    :param env_id: a Gymnasium id with vector rewards
+    :param n_envs: number of envs
+    :param max_steps: the time limit; ``None`` takes the env spec's ``max_episode_steps``
+    :param env_kwargs: keyword arguments of the env
+    :param backend: ``"gymnasium"``, ``"mujoco"`` or ``"auto"`` (see :mod:`sb3_prmorl.rollout`)
+    :param nthread: threads of MuJoCo's batched stepping (``"mujoco"`` backend)
+    """
+
+    def __init__(
+        self,
+        env_id: str,
+        n_envs: int,
+        max_steps: int | None = None,
+        env_kwargs: dict[str, Any] | None = None,
+        backend: str = "auto",
+        nthread: int = DEFAULT_NTHREAD,
+    ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if n_envs < 1:
+            raise ValueError(f"n_envs must be >= 1, got {n_envs}")
+        if max_steps is not None and max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+        if nthread < 0:
+            raise ValueError(f"nthread must be >= 0, got {nthread}")
+        self.env_id = env_id
+        self.envs = _cached_envs(env_id, n_envs, max_steps, dict(env_kwargs or {}))
+        first = self.envs[0]
+        limit = max_steps if max_steps is not None else (first.spec.max_episode_steps if first.spec else None)
+        if limit is None:
+            raise ValueError(f"{env_id} has no time limit (max_episode_steps); pass max_steps")
+        self.max_steps = int(limit)
+        if not isinstance(first.action_space, gymnasium.spaces.Box) or len(first.action_space.shape) != 1:
+            raise ValueError(f"{env_id} must have a 1-D Box action space, got {first.action_space}")
+        if first.observation_space.shape is None or len(first.observation_space.shape) != 1:
+            raise ValueError(f"{env_id} must have a 1-D observation space, got {first.observation_space}")
+        self.obs_dim = int(first.observation_space.shape[0])
+        self.act_dim = int(first.action_space.shape[0])
+        self.action_low = first.action_space.low.astype(np.float32)
+        self.action_high = first.action_space.high.astype(np.float32)
+
+        problem = _batched_physics_problem(first)
+        if backend == "mujoco" and problem is not None:
+            raise ValueError(f"backend 'mujoco' cannot step {env_id}: {problem}; use backend='gymnasium'")
+        self.backend = "mujoco" if backend == "mujoco" or (backend == "auto" and problem is None) else "gymnasium"
+        self.nthread = int(nthread)
+        self._steps = np.zeros(n_envs, dtype=np.int64)
+        if self.backend == "mujoco":
+            self._init_physics()
+
+    @property
+    def n_envs(self) -> int:
+        """Number of envs."""
+        return len(self.envs)
+
+    # --- reset and step -----------------------------------------------------------------------------------
+
+    def reset(self, seeds: Sequence[int] | np.ndarray) -> np.ndarray:
+        """
+        Reset every env with its own seed.
+
+        :param seeds: one seed per env
+        :return: first observations, shape ``(n_envs, obs_dim)``, float32
+        """
+        seeds = np.asarray(seeds).reshape(-1)
+        if len(seeds) != self.n_envs:
+            raise ValueError(f"need one seed per env ({self.n_envs}), got {len(seeds)}")
+        observations = np.empty((self.n_envs, self.obs_dim), dtype=np.float32)
+        for i, (env, seed) in enumerate(zip(self.envs, seeds, strict=True)):
+            observations[i], _ = env.reset(seed=int(seed))
+        self._steps[:] = 0
+        if self.backend == "mujoco":
+            for i, env in enumerate(self.envs):
+                mujoco.mj_getState(env.unwrapped.model, env.unwrapped.data, self._state[i], _FULLPHYSICS)
+        return observations
+
+    def clip_actions(self, actions: np.ndarray, n_rows: int) -> np.ndarray:
+        """
+        Check a policy's actions and clip them to the action bounds.
+
+        :param actions: shape ``(n_rows, act_dim)``
+        :param n_rows: the expected number of rows
+        :return: float32 array of shape ``(n_rows, act_dim)``
+        """
+        actions = np.asarray(actions, dtype=np.float32)
+        if actions.shape != (n_rows, self.act_dim):
+            raise ValueError(
+                f"the policy must return actions of shape ({n_rows}, {self.act_dim}) for {n_rows} observations, "
+                f"got {actions.shape}"
+            )
+        if not np.all(np.isfinite(actions)):
+            raise ValueError(
+                f"the policy returned NaN or inf actions (rows {np.flatnonzero(~np.isfinite(actions).all(1))})"
+            )
+        return np.clip(actions, self.action_low, self.action_high)
+
+    def step(
+        self, actions: np.ndarray, indices: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """
+        Step the envs ``indices`` (default: all) with one action each (clipped to the action bounds).
+
+        :param actions: shape ``(len(indices), act_dim)``
+        :param indices: which envs, shape ``(m,)``
+        :return: next observations ``(m, obs_dim)`` float32, rewards ``(m, n_objectives)`` float32,
+            terminated ``(m,)`` and truncated ``(m,)`` (the time limit reached, as Gymnasium's ``TimeLimit``)
+        """
+        indices = np.arange(self.n_envs) if indices is None else np.asarray(indices, dtype=np.int64).reshape(-1)
+        actions = self.clip_actions(actions, len(indices))
+        if self.backend == "mujoco":
+            return self._step_physics(actions, indices)
+        return self._step_gymnasium(actions, indices)
+
+    def _step_gymnasium(
+        self, actions: np.ndarray, indices: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        observations = np.empty((len(indices), self.obs_dim), dtype=np.float32)
+        rewards: list[np.ndarray] = []
+        terminated = np.empty(len(indices), dtype=bool)
+        truncated = np.empty(len(indices), dtype=bool)
+        for row, (i, action) in enumerate(zip(indices, actions, strict=True)):
+            observations[row], reward, terminated[row], truncated[row], _ = self.envs[i].step(action)
+            rewards.append(np.asarray(reward, dtype=np.float32).reshape(-1))
+        self._steps[indices] += 1
+        return observations, np.stack(rewards), terminated, truncated
+
+    # --- the "mujoco" backend -----------------------------------------------------------------------------
+
+    def _init_physics(self) -> None:
+        base = self.envs[0].unwrapped
+        model = base.model
+        self._frame_skip = int(base.frame_skip)
+        self._models = [env.unwrapped.model for env in self.envs]
+        # One mjData per thread: mujoco.rollout copies each env's state in before stepping it.
+        self._datas = [mujoco.MjData(model) for _ in range(max(1, self.nthread))]
+        n_state = mujoco.mj_stateSize(model, _FULLPHYSICS)
+        # The mjSTATE_FULLPHYSICS layout: time, then qpos, then qvel, then the rest.
+        qpos_start = mujoco.mj_stateSize(model, int(mujoco.mjtState.mjSTATE_TIME))
+        self._qpos = slice(qpos_start, qpos_start + model.nq)
+        self._qvel = slice(qpos_start + model.nq, qpos_start + model.nq + model.nv)
+        self._n_ctrl = mujoco.mj_stateSize(model, _CTRL)
+        self._state = np.zeros((self.n_envs, n_state), dtype=np.float64)
+
+    def _step_physics(
+        self, actions: np.ndarray, indices: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        base: MOMujocoMixin = self.envs[0].unwrapped  # every env has the same configuration
+        n = len(indices)
+        # The env holds one action for frame_skip physics steps, as MujocoEnv.do_simulation does.
+        control = np.ascontiguousarray(
+            np.broadcast_to(actions.astype(np.float64)[:, None, :], (n, self._frame_skip, self._n_ctrl))
+        )
+        initial = np.ascontiguousarray(self._state[indices])
+        states = np.empty((n, self._frame_skip, self._state.shape[1]), dtype=np.float64)
+        with mujoco.rollout.Rollout(nthread=self.nthread) as rollout:
+            rollout.rollout(
+                [self._models[i] for i in indices],
+                self._datas,
+                initial,
+                control,
+                control_spec=_CTRL,
+                skip_checks=True,
+                nstep=self._frame_skip,
+                state=states,
+            )
+        final = states[:, -1]
+        self._state[indices] = final
+        qpos, qvel = final[:, self._qpos], final[:, self._qvel]
+        # The same arithmetic as the v5 envs' x_velocity, so the objectives match bit for bit.
+        x_velocity = (qpos[:, 0] - initial[:, self._qpos][:, 0]) / base.dt
+        rewards = base.batch_objectives(x_velocity, qpos, actions)
+        terminated = base.batch_terminated(qpos, qvel)
+        observations = base.batch_observations(qpos, qvel).astype(np.float32)
+        self._steps[indices] += 1
+        truncated = self._steps[indices] >= self.max_steps
+        return observations, rewards, terminated, truncated
+
+    def close(self) -> None:
+        """Forget the physics buffers (the envs stay in the cache; see :func:`clear_env_cache`)."""
+        self._datas = []
+
+
+def run_episodes(
+    env_id: str,
+    policy: Policy,
+    seeds: Sequence[int] | np.ndarray,
+    max_steps: int | None = None,
+    record: bool = False,
+    env_kwargs: dict[str, Any] | None = None,
+    backend: str = "auto",
+    progress_bar: bool = False,
+    nthread: int = DEFAULT_NTHREAD,
+) -> EpisodeBatch:
+    """
+    Run one episode per seed, all together.
+
+    At every time step ``policy(obs, idx)`` is called once for all running episodes: ``obs`` float32
+    ``(m, obs_dim)`` and ``idx`` int64 ``(m,)``, the positions in ``seeds`` of those rows; it returns
+    actions ``(m, act_dim)``, which are clipped to the action bounds. Episodes that terminate or reach the
+    time limit drop out.
+
+    :param env_id: a Gymnasium id with vector rewards (e.g. ``"MO-HalfCheetah-v2"``)
+    :param policy: the batched policy
+    :param seeds: one reset seed per episode
+    :param max_steps: the time limit; ``None`` takes the env spec's ``max_episode_steps``
+    :param record: also return every episode's transitions
+    :param env_kwargs: keyword arguments of the env
+    :param backend: ``"gymnasium"``, ``"mujoco"`` or ``"auto"`` (see :mod:`sb3_prmorl.rollout`)
+    :param progress_bar: show a progress bar over time steps
+    :param nthread: threads of MuJoCo's batched stepping (``"mujoco"`` backend)
+    :return: returns, lengths and (with ``record``) trajectories, in the order of ``seeds``
+    """
+    seeds = np.asarray(seeds)
+    if seeds.ndim != 1 or len(seeds) == 0 or not np.issubdtype(seeds.dtype, np.integer):
+        raise ValueError(f"seeds must be a non-empty 1-D sequence of integers, got {seeds!r}")
+    batch = BatchedMOEnv(env_id, len(seeds), max_steps, env_kwargs, backend, nthread)
+    n, horizon = len(seeds), batch.max_steps
+    observations = batch.reset(seeds)
+    lengths = np.zeros(n, dtype=np.int64)
+    returns: np.ndarray | None = None
+    if record:
+        # Row i, step t; observation t + 1 is also the next observation of step t.
+        obs_buffer = np.zeros((n, horizon + 1, batch.obs_dim), dtype=np.float32)
+        obs_buffer[:, 0] = observations
+        action_buffer = np.zeros((n, horizon, batch.act_dim), dtype=np.float32)
+        terminal_buffer = np.zeros((n, horizon), dtype=bool)
+        timeout_buffer = np.zeros((n, horizon), dtype=bool)
+        reward_buffer: np.ndarray | None = None
+
+    running = np.arange(n, dtype=np.int64)
+    with tqdm(total=horizon, disable=not progress_bar, desc=f"{env_id} x {n}") as bar:
+        for t in range(horizon):
+            actions = batch.clip_actions(policy(observations[running], running.copy()), len(running))
+            next_obs, rewards, terminated, truncated = batch.step(actions, running)
+            if returns is None:
+                returns = np.zeros((n, rewards.shape[1]), dtype=np.float64)
+            returns[running] += rewards
+            lengths[running] += 1
+            observations[running] = next_obs
+            # Gymnasium may report both; an episode that terminated is not a time-limit end.
+            truncated = truncated & ~terminated
+            if record:
+                if reward_buffer is None:
+                    reward_buffer = np.zeros((n, horizon, rewards.shape[1]), dtype=np.float32)
+                obs_buffer[running, t + 1] = next_obs
+                action_buffer[running, t] = actions
+                reward_buffer[running, t] = rewards
+                terminal_buffer[running, t] = terminated
+                timeout_buffer[running, t] = truncated
+            running = running[~(terminated | truncated)]
+            bar.update(1)
+            if len(running) == 0:
+                break
+    batch.close()
+    assert returns is not None  # at least one step was taken
+    trajectories = None
+    if record:
+        assert reward_buffer is not None
+        trajectories = [
+            {
+                "observations": obs_buffer[i, :length].copy(),
+                "actions": action_buffer[i, :length].copy(),
+                "rewards": reward_buffer[i, :length].copy(),
+                "next_observations": obs_buffer[i, 1 : length + 1].copy(),
+                "terminals": terminal_buffer[i, :length].copy(),
+                "timeouts": timeout_buffer[i, :length].copy(),
+            }
+            for i, length in enumerate(lengths)
+        ]
+    return EpisodeBatch(returns=returns, lengths=lengths, trajectories=trajectories)
