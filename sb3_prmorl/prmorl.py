@@ -2,62 +2,21 @@
 
 from __future__ import annotations
 
-import io
-import json
-import math
 import os
-import pathlib
-import time
-import zipfile
-from collections import deque
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
-from stable_baselines3.common import utils
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback, ProgressBarCallback
-from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn.utils import clip_grad_norm_
 
-from sb3_prmorl.buffers import OfflineMOBuffer
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
-from sb3_prmorl.preferences import augment_preferences, check_preferences
-
-SelfPRMORL = TypeVar("SelfPRMORL", bound="PRMORL")
-
-#: Written into every saved model, so that ``load`` can tell a PRMORL file from any other zip.
-MODEL_FORMAT_VERSION = 1
+from sb3_prmorl.preferences import augment_preferences
 
 
-class CosineSchedule:
-    """
-    Cosine learning-rate decay from ``initial_value`` to 0 over one call of ``learn`` (SB3 schedule protocol).
-
-    :param initial_value: the learning rate at the start
-    """
-
-    def __init__(self, initial_value: float) -> None:
-        self.initial_value = float(initial_value)
-
-    def __call__(self, progress_remaining: float) -> float:
-        return self.initial_value * 0.5 * (1.0 + math.cos(math.pi * (1.0 - progress_remaining)))
-
-    def __repr__(self) -> str:
-        return f"CosineSchedule({self.initial_value})"
-
-
-class GradientStepProgressBar(ProgressBarCallback):
-    """SB3's progress bar, advanced by one per gradient step (offline learning has no env steps)."""
-
-    def _on_step(self) -> bool:
-        self.pbar.update(1)
-        return True
-
-
-class PRMORL(OffPolicyAlgorithm):
+class PRMORL(OfflineMOAlgorithm):
     """
     Policy-regularized Offline Multi-objective RL: one preference-conditioned policy learned from a fixed dataset
     of trajectories with unknown behaviour preferences.
@@ -113,7 +72,6 @@ class PRMORL(OffPolicyAlgorithm):
         "DiffusionPolicy": DiffusionPolicy,
     }
     policy: PRMORLPolicy
-    replay_buffer: OfflineMOBuffer | None  # type: ignore[assignment]
 
     def __init__(
         self,
@@ -145,35 +103,29 @@ class PRMORL(OffPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        if cosine_lr and isinstance(learning_rate, (int, float)):
-            learning_rate = CosineSchedule(learning_rate)
         super().__init__(
             policy,
             env,
+            dataset,
             learning_rate,
-            buffer_size=0,
-            learning_starts=0,
+            cosine_lr=cosine_lr,
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,
+            theta=theta,
+            bc_weight_min=bc_weight_min,
+            use_dataset_preferences=use_dataset_preferences,
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
-            device=device,
-            monitor_wrapper=False,
             seed=seed,
-            sde_support=False,
-            supported_action_spaces=(spaces.Box,),
+            device=device,
         )
-        if not 0.0 <= bc_weight_min < 1.0:
-            raise ValueError(f"bc_weight_min must lie in [0, 1), got {bc_weight_min}")
         if not bc_weight_min <= default_bc_weight <= 1.0:
             raise ValueError(f"default_bc_weight must lie in [bc_weight_min, 1], got {default_bc_weight}")
         if policy_delay < 1:
             raise ValueError(f"policy_delay must be >= 1, got {policy_delay}")
-        self.theta = theta
         self.bc_scale = bc_scale
-        self.bc_weight_min = bc_weight_min
         self.default_bc_weight = default_bc_weight
         self.policy_delay = policy_delay
         self.max_grad_norm = max_grad_norm
@@ -183,129 +135,21 @@ class PRMORL(OffPolicyAlgorithm):
         self.ema_decay = ema_decay
         self.ema_start = ema_start
         self.ema_every = ema_every
-        self.use_dataset_preferences = use_dataset_preferences
-        self.prmorl_format_version = MODEL_FORMAT_VERSION
-        #: Adapted behaviour-cloning weights per preference (set by :meth:`adapt_weight`), or ``None``.
-        self.bc_weights: Any = None
-        self.dataset: MODataset | None = None
-        self.replay_buffer = None
-        self.n_objectives: int | None = None
-        self.env_id: str | None = self._env_id(self.env)
-
-        if dataset is not None:
-            self.dataset = self._check_dataset(self._as_dataset(dataset))
-            self.n_objectives = self.dataset.n_objectives
-            self.env_id = self.env_id or self.dataset.env_id
-            if self.env is None:
-                self.observation_space = self.dataset.observation_space
-                self.action_space = self.dataset.action_space
-                self.n_envs = 1
-        elif self.env is not None:
-            self.n_objectives = self._env_n_objectives(self.env)
         if _init_setup_model:
-            if self.dataset is None and self.n_objectives is None:
-                raise ValueError("PRMORL needs a dataset (or an env with a vector reward_space) to know its spaces")
             self._setup_model()
 
-    # --- set-up -------------------------------------------------------------------------------------------
-
-    @staticmethod
-    def _as_dataset(dataset: MODataset | str | os.PathLike) -> MODataset:
-        if isinstance(dataset, MODataset):
-            return dataset
-        if isinstance(dataset, (str, os.PathLike)):
-            from sb3_prmorl.data.loading import load_dataset
-
-            return load_dataset(dataset)
-        raise TypeError(f"dataset must be a MODataset or a path, got {type(dataset).__name__}")
-
-    @staticmethod
-    def _env_id(env: Any) -> str | None:
-        if env is None:
-            return None
-        specs = env.get_attr("spec") if hasattr(env, "get_attr") else [getattr(env, "spec", None)]
-        return specs[0].id if specs and specs[0] is not None else None
-
-    @staticmethod
-    def _env_n_objectives(env: Any) -> int | None:
-        reward_spaces = env.get_attr("reward_space") if hasattr(env, "get_attr") else [env.reward_space]
-        return int(reward_spaces[0].shape[0])
-
-    def _check_dataset(self, dataset: MODataset) -> MODataset:
-        """Validate the dataset and check it against the env's (or the model's) spaces."""
-        dataset.validate(str(dataset.metadata.get("source", "dataset")))
-        if not hasattr(self, "observation_space"):
-            return dataset  # no env and no model yet: the dataset defines the spaces
-        obs_shape, act_shape = self.observation_space.shape, self.action_space.shape
-        if (dataset.obs_dim,) != tuple(obs_shape):
-            raise ValueError(
-                f"The dataset's observations have shape ({dataset.obs_dim},), the env's/model's {obs_shape}"
-            )
-        if (dataset.act_dim,) != tuple(act_shape):
-            raise ValueError(f"The dataset's actions have shape ({dataset.act_dim},), the env's/model's {act_shape}")
-        assert isinstance(self.action_space, spaces.Box)
-        if not (
-            np.allclose(dataset.action_low, self.action_space.low)
-            and np.allclose(dataset.action_high, self.action_space.high)
-        ):
-            raise ValueError(
-                f"The dataset's action bounds [{dataset.action_low}, {dataset.action_high}] differ from the "
-                f"env's/model's [{self.action_space.low}, {self.action_space.high}]"
-            )
-        n_objectives = self.n_objectives
-        if n_objectives is None and self.env is not None:
-            try:
-                n_objectives = self._env_n_objectives(self.env)
-            except AttributeError as error:
-                raise ValueError(f"The env {self.env_id} has no vector reward_space") from error
-        if n_objectives is not None and dataset.n_objectives != n_objectives:
-            raise ValueError(f"The dataset has {dataset.n_objectives} objectives, the env/model {n_objectives}")
-        return dataset
-
-    def _setup_model(self) -> None:
-        self._setup_lr_schedule()
-        self.set_random_seed(self.seed)
+    def _policy_kwargs(self) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"n_objectives": self.n_objectives, "n_critics": self.n_critics}
         if issubclass(self.policy_class, DiffusionPolicy):
             kwargs["n_action_candidates"] = self.n_action_candidates
             kwargs["actor_kwargs"] = {"n_steps": self.n_diffusion_steps}
-        kwargs.update(self.policy_kwargs)
-        self.policy = self.policy_class(self.observation_space, self.action_space, self.lr_schedule, **kwargs)
-        self.policy = self.policy.to(self.device)
-        self._create_aliases()
-        if self.dataset is not None:
-            observations = self.dataset.observations
-            self.policy.set_observation_statistics(observations.mean(axis=0), observations.std(axis=0))
-            self._build_buffer()
+        return {**kwargs, **self.policy_kwargs}
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
         self.actor_target = self.policy.actor_target
         self.critic = self.policy.critic
         self.critic_target = self.policy.critic_target
-
-    def _build_buffer(self) -> None:
-        assert self.dataset is not None
-        self.replay_buffer = OfflineMOBuffer(
-            self.dataset,
-            obs_mean=self.policy.obs_mean.cpu().numpy(),
-            obs_std=self.policy.obs_std.cpu().numpy(),
-            device=self.device,
-            theta=self.theta,
-            bc_weight_min=self.bc_weight_min,
-            use_dataset_preferences=self.use_dataset_preferences,
-            seed=self.seed,
-        )
-
-    def set_dataset(self, dataset: MODataset | str | os.PathLike) -> None:
-        """
-        Give the model (new) training data, keeping its networks and its state statistics.
-
-        :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file
-        """
-        self.dataset = self._check_dataset(self._as_dataset(dataset))
-        self.env_id = self.env_id or self.dataset.env_id
-        self._build_buffer()
 
     @property
     def resolved_bc_scale(self) -> float:
@@ -388,90 +232,13 @@ class PRMORL(OffPolicyAlgorithm):
                     list(self.actor_target.parameters()), list(self.actor.parameters()), 1.0 - self.ema_decay
                 )
 
-    def _setup_learn(
-        self,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        reset_num_timesteps: bool = True,
-        tb_log_name: str = "run",
-        progress_bar: bool = False,
-    ) -> tuple[int, BaseCallback]:
-        # SB3's version resets the env; offline learning never touches it.
-        self.start_time = time.time_ns()
-        if self.ep_info_buffer is None or reset_num_timesteps:
-            self.ep_info_buffer = deque(maxlen=self._stats_window_size)
-            self.ep_success_buffer = deque(maxlen=self._stats_window_size)
-        if reset_num_timesteps:
-            self.num_timesteps = 0
-        else:
-            total_timesteps += self.num_timesteps
-        self._total_timesteps = total_timesteps
-        self._num_timesteps_at_start = self.num_timesteps
-        if not self._custom_logger:
-            self._logger = utils.configure_logger(self.verbose, self.tensorboard_log, tb_log_name, reset_num_timesteps)
-        return total_timesteps, self._init_callback(callback, progress_bar)
-
-    def _init_callback(self, callback: MaybeCallback, progress_bar: bool = False) -> BaseCallback:
-        if isinstance(callback, list):
-            callback = CallbackList(callback)
-        if not isinstance(callback, BaseCallback):
-            callback = ConvertCallback(callback)
-        if progress_bar:
-            callback = CallbackList([callback, GradientStepProgressBar()])
-        callback.init_callback(self)
-        return callback
-
-    def learn(
-        self: SelfPRMORL,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 1000,
-        tb_log_name: str = "PRMORL",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfPRMORL:
-        """
-        Train for ``total_timesteps`` gradient steps on the dataset.
-
-        :param total_timesteps: number of gradient (critic) steps
-        :param callback: SB3 callback(s), called once per gradient step
-        :param log_interval: gradient steps between two dumps of the logger (0: never)
-        :param tb_log_name: name of the tensorboard run
-        :param reset_num_timesteps: start counting from 0 (and restart the learning-rate schedule)
-        :param progress_bar: show a progress bar (tqdm and rich)
-        """
-        if self.replay_buffer is None:
-            raise RuntimeError("PRMORL has no dataset to learn from: pass dataset=... or call set_dataset()")
-        total_timesteps, callback = self._setup_learn(
-            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
-        )
-        callback.on_training_start(locals(), globals())
-        while self.num_timesteps < total_timesteps:
-            self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
-            self.train(gradient_steps=1, batch_size=self.batch_size)
-            self.num_timesteps += 1
-            callback.update_locals(locals())
-            if not callback.on_step():
-                break
-            if log_interval > 0 and self.num_timesteps % log_interval == 0:
-                self._dump_logs()
-        callback.on_training_end()
-        return self
-
-    def _dump_logs(self) -> None:
-        elapsed = max((time.time_ns() - self.start_time) / 1e9, 1e-9)
-        self.logger.record("time/gradient_steps", self.num_timesteps)
-        self.logger.record("time/steps_per_second", int((self.num_timesteps - self._num_timesteps_at_start) / elapsed))
-        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
-        self.logger.dump(step=self.num_timesteps)
-
     # --- acting -------------------------------------------------------------------------------------------
 
     def predict_batch(
         self,
         observations: np.ndarray,
         preferences: np.ndarray,
-        bc_weights: np.ndarray,
+        bc_weights: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> np.ndarray:
         """
@@ -479,10 +246,12 @@ class PRMORL(OffPolicyAlgorithm):
 
         :param observations: raw observations, shape ``(batch, obs_dim)``
         :param preferences: simplex rows, shape ``(batch, n_objectives)``
-        :param bc_weights: behaviour-cloning weights, shape ``(batch,)``
+        :param bc_weights: behaviour-cloning weights, shape ``(batch,)``; ``None``: :meth:`bc_weights_for`
         :param deterministic: act deterministically
         :return: actions in the env's bounds, shape ``(batch, act_dim)``
         """
+        if bc_weights is None:
+            bc_weights = self.bc_weights_for(preferences)
         self.policy.set_training_mode(False)
         with th.no_grad():
             obs = th.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
@@ -533,90 +302,17 @@ class PRMORL(OffPolicyAlgorithm):
             adaptation, ``default_bc_weight``
         :param deterministic: act deterministically
         :return: the action(s), shaped like the observation's batch, and ``None`` (SB3's recurrent-state slot)
-        :raises ValueError: on a wrong observation shape or preference length, NaN or negative entries
+        :raises ValueError: on a wrong observation shape or preference length, NaN or negative entries, or a
+            ``bc_weight`` outside [0, 1]
         """
-        obs = np.asarray(observation, dtype=np.float32)
-        obs_dim = self.policy.obs_dim
-        single = obs.ndim == 1
-        if obs.shape[-1:] != (obs_dim,) or obs.ndim not in (1, 2):
-            raise ValueError(f"observation must have shape ({obs_dim},) or (batch, {obs_dim}), got {obs.shape}")
-        obs = obs.reshape(-1, obs_dim)
-        if not np.all(np.isfinite(obs)):
-            raise ValueError("observation contains NaN or inf")
-        prefs = check_preferences(preference, self.policy.n_objectives)
-        if len(prefs) == 1:
-            prefs = np.repeat(prefs, len(obs), axis=0)
-        elif len(prefs) != len(obs):
-            raise ValueError(f"got {len(prefs)} preferences for {len(obs)} observations")
+        obs, prefs = self._check_inputs(observation, preference)
         actions = self.predict_batch(obs, prefs, self.bc_weights_for(prefs, bc_weight), deterministic)
-        return (actions[0] if single else actions), None
+        return (actions[0] if np.ndim(observation) == 1 else actions), None
 
     # --- saving -------------------------------------------------------------------------------------------
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "dataset", "actor", "actor_target", "critic", "critic_target"]
+        return [*super()._excluded_save_params(), "actor", "actor_target", "critic", "critic_target"]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "actor.optimizer", "critic.optimizer"], []
-
-    @classmethod
-    def load(  # type: ignore[override]
-        cls: type[SelfPRMORL],
-        path: str | pathlib.Path | io.BufferedIOBase,
-        env: GymEnv | None = None,
-        device: th.device | str = "auto",
-        dataset: MODataset | str | os.PathLike | None = None,
-        custom_objects: dict[str, Any] | None = None,
-        print_system_info: bool = False,
-        force_reset: bool = True,
-        **kwargs: Any,
-    ) -> SelfPRMORL:
-        """
-        Load a model saved by :meth:`save`; the dataset is not in the file, so pass ``dataset`` to go on training.
-
-        :param path: the zip file
-        :param env: an environment to attach (its spaces are checked)
-        :param device: where to put the networks
-        :param dataset: training data to attach (its spaces are checked; the saved state statistics are kept)
-        :param custom_objects: SB3's replacements for objects that cannot be deserialised
-        :param print_system_info: print the system info stored in the file
-        :param force_reset: SB3's flag, kept for compatibility
-        :param kwargs: attributes to change on the loaded model
-        :raises ValueError: when the file is not a PRMORL model
-        """
-        cls._check_model_file(path)
-        model = super().load(
-            path,
-            env=env,
-            device=device,
-            custom_objects=custom_objects,
-            print_system_info=print_system_info,
-            force_reset=force_reset,
-            **kwargs,
-        )
-        if dataset is not None:
-            model.set_dataset(dataset)
-        return model
-
-    @staticmethod
-    def _check_model_file(path: str | pathlib.Path | io.BufferedIOBase) -> None:
-        if not isinstance(path, (str, pathlib.Path)):
-            return
-        file = pathlib.Path(path)
-        if not file.exists() and file.with_suffix(".zip").exists():
-            file = file.with_suffix(".zip")
-        if not file.exists():
-            raise FileNotFoundError(f"{path}: no such model file")
-        if not zipfile.is_zipfile(file):
-            raise ValueError(f"{file} is not a PRMORL model: not a zip file")
-        with zipfile.ZipFile(file) as archive:
-            if "data" not in archive.namelist():
-                raise ValueError(f"{file} is not a PRMORL model: it has no 'data' entry")
-            data = json.loads(archive.read("data"))
-        if "prmorl_format_version" not in data:
-            raise ValueError(f"{file} is not a PRMORL model (an SB3 model of another algorithm?)")
-        if data["prmorl_format_version"] > MODEL_FORMAT_VERSION:
-            raise ValueError(
-                f"{file} was saved by a newer sb3-prmorl (model format {data['prmorl_format_version']}, "
-                f"this version reads up to {MODEL_FORMAT_VERSION})"
-            )

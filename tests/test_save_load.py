@@ -59,7 +59,7 @@ def test_refuses_files_that_are_not_prmorl_models(tmp_path):
     with pytest.raises(ValueError, match="no 'data'"):
         PRMORL.load(other)
     TD3("MlpPolicy", "Pendulum-v1", policy_kwargs={"net_arch": [8]}).save(tmp_path / "td3.zip")
-    with pytest.raises(ValueError, match="not a PRMORL model"):
+    with pytest.raises(ValueError, match="not an sb3-prmorl model"):
         PRMORL.load(tmp_path / "td3.zip")
     with pytest.raises(FileNotFoundError):
         PRMORL.load(tmp_path / "missing.zip")

@@ -1,0 +1,143 @@
+"""Update speed of each PRMORL policy beside this machine's FLOP floor.
+
+For each policy and problem size: gradient steps per second at batch 256 (one critic step per gradient step, an
+actor step every ``policy_delay = 2``), the FLOPs of an average step (``torch.utils.flop_counter``), the matrix
+multiply rate measured in the same run, and the efficiency ``floor time / measured time``.
+
+    python benchmarks/speed.py                       # both sizes, all policies, writes benchmarks/results/
+    python benchmarks/speed.py --sizes halfcheetah --policies MSEPolicy --repeats 3 --steps 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from torch.utils.flop_counter import FlopCounterMode
+
+from sb3_prmorl import PRMORL, MODataset
+
+SIZES = {"hopper": (11, 3), "halfcheetah": (17, 6)}
+POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
+RESULTS = Path(__file__).parent / "results"
+
+
+def synthetic_dataset(obs_dim: int, act_dim: int, n_transitions: int = 20_000, seed: int = 0) -> MODataset:
+    """Random transitions of the given sizes in 500-step trajectories (speed does not depend on the values)."""
+    rng = np.random.default_rng(seed)
+    return MODataset(
+        observations=rng.normal(size=(n_transitions, obs_dim)),
+        actions=rng.uniform(-1, 1, size=(n_transitions, act_dim)),
+        rewards=rng.uniform(0, 1, size=(n_transitions, 2)),
+        next_observations=rng.normal(size=(n_transitions, obs_dim)),
+        terminals=np.zeros(n_transitions, dtype=bool),
+        timeouts=np.zeros(n_transitions, dtype=bool),
+        trajectory_lengths=np.full(n_transitions // 500, 500),
+    )
+
+
+def matmul_rate(m: int = 256, k: int = 400, n: int = 400, seconds: float = 1.0) -> float:
+    """fp32 GFLOP/s of an ``(m x k) @ (k x n)`` product, the typical layer of the update."""
+    a, b = th.randn(m, k), th.randn(k, n)
+    for _ in range(20):
+        a @ b
+    count, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(50):
+            a @ b
+        count += 50
+    return 2 * m * k * n * count / (time.perf_counter() - start) / 1e9
+
+
+def step_flops(model: PRMORL, n_steps: int = 2) -> float:
+    """FLOPs of one gradient step, averaged over ``n_steps`` (a multiple of policy_delay covers the actor step)."""
+    with FlopCounterMode(display=False) as counter:
+        model.train(gradient_steps=n_steps, batch_size=model.batch_size)
+    return counter.get_total_flops() / n_steps
+
+
+def steps_per_second(model: PRMORL, n_steps: int, repeats: int) -> list[float]:
+    """Measured gradient steps per second of ``model.train``, one value per repeat."""
+    model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        model.train(gradient_steps=n_steps, batch_size=model.batch_size)
+        rates.append(n_steps / (time.perf_counter() - start))
+    return rates
+
+
+def machine() -> dict[str, object]:
+    """What the numbers were measured on."""
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "torch_threads": th.get_num_threads(),
+        "torch": th.__version__,
+        "python": platform.python_version(),
+    }
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as file:
+        file.write(text)
+    os.replace(file.name, path)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=list(POLICIES))
+    parser.add_argument("--steps", type=int, default=100, help="gradient steps per timed repeat")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--batch-size", type=int, default=256)
+    parser.add_argument("--output", type=Path, default=RESULTS / "speed.json")
+    args = parser.parse_args()
+
+    rate = matmul_rate()
+    rows = []
+    for size in args.sizes:
+        obs_dim, act_dim = SIZES[size]
+        dataset = synthetic_dataset(obs_dim, act_dim)
+        for policy in args.policies:
+            model = PRMORL(policy, dataset=dataset, batch_size=args.batch_size, seed=0, device="cpu")
+            flops = step_flops(model)
+            rates = steps_per_second(model, args.steps, args.repeats)
+            median = statistics.median(rates)
+            floor = flops / (rate * 1e9)
+            row = {
+                "size": size,
+                "policy": policy,
+                "steps_per_second": round(median, 2),
+                "all_runs": [round(r, 2) for r in rates],
+                "gflop_per_step": round(flops / 1e9, 4),
+                "floor_steps_per_second": round(1 / floor, 1),
+                "efficiency": round(floor * median, 3),
+            }
+            rows.append(row)
+            print(json.dumps(row))
+    result = {
+        "command": "python benchmarks/speed.py " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if k != "output"),
+        "machine": machine(),
+        "matmul_gflops_256x400x400": round(rate, 1),
+        "batch_size": args.batch_size,
+        "policy_delay": 2,
+        "results": rows,
+    }
+    write_atomically(args.output, json.dumps(result, indent=2) + "\n")
+    print(f"matmul rate {rate:.1f} GFLOP/s; wrote {args.output}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,472 @@
+"""The offline multi-objective algorithm base: dataset, spaces, the gradient-step learn loop, predict, save/load.
+
+PRMORL and the baselines share it, so that every method trains on the same data and serves
+``predict(observation, preference)`` the same way.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import pathlib
+import time
+import zipfile
+from collections import deque
+from typing import Any, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common import utils
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ConvertCallback, ProgressBarCallback
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+
+from sb3_prmorl.buffers import OfflineMOBuffer
+from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.preferences import check_preferences
+
+SelfOfflineMOAlgorithm = TypeVar("SelfOfflineMOAlgorithm", bound="OfflineMOAlgorithm")
+
+#: Written into every saved model, so that ``load`` can tell one of our files from any other zip.
+MODEL_FORMAT_VERSION = 1
+
+
+class CosineSchedule:
+    """
+    Cosine learning-rate decay from ``initial_value`` to 0 over one call of ``learn`` (SB3 schedule protocol).
+
+    :param initial_value: the learning rate at the start
+    """
+
+    def __init__(self, initial_value: float) -> None:
+        self.initial_value = float(initial_value)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.initial_value * 0.5 * (1.0 + math.cos(math.pi * (1.0 - progress_remaining)))
+
+    def __repr__(self) -> str:
+        return f"CosineSchedule({self.initial_value})"
+
+
+class GradientStepProgressBar(ProgressBarCallback):
+    """SB3's progress bar, advanced by one per gradient step (offline learning has no env steps)."""
+
+    def _on_step(self) -> bool:
+        self.pbar.update(1)
+        return True
+
+
+class OfflineMOAlgorithm(OffPolicyAlgorithm):
+    """
+    An offline, preference-conditioned SB3 algorithm over a :class:`~sb3_prmorl.data.MODataset`.
+
+    ``learn(total_timesteps)`` counts gradient steps and never steps an environment. Subclasses define
+    ``policy_aliases``, :meth:`train` and :meth:`predict_batch`, and call :meth:`_setup_model` at the end of
+    their ``__init__``.
+
+    :param policy: a policy alias or class
+    :param env: optional environment (an instance or a Gymnasium id) with a vector ``reward_space``; used to check
+        the dataset's spaces and as the default environment of evaluation. ``None``: the spaces come from the data.
+    :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file (format detected); may be
+        left out and given later with :meth:`set_dataset` (for example after :meth:`load`)
+    :param learning_rate: learning rate, a float or an SB3 schedule
+    :param cosine_lr: decay a float ``learning_rate`` to 0 along a cosine over each ``learn`` call
+    :param batch_size: transitions per gradient step
+    :param tau: Polyak rate of target networks
+    :param gamma: discount factor
+    :param theta: PrefID threshold of the buffer's ``P(w | tau)``
+    :param bc_weight_min: lower bound of the buffer's w_bc draws
+    :param use_dataset_preferences: sample around the dataset's stored behaviour preferences instead of the
+        ``R(tau) / ||R(tau)||_1`` estimate
+    :param policy_kwargs: keyword arguments of the policy
+    :param tensorboard_log: tensorboard log folder
+    :param verbose: 0 silent, 1 training logs on stdout
+    :param seed: seed of every random generator involved
+    :param device: ``"auto"`` (CUDA where available), ``"cpu"``, ``"cuda"``...
+    """
+
+    replay_buffer: OfflineMOBuffer | None  # type: ignore[assignment]
+
+    def __init__(
+        self,
+        policy: str | type,
+        env: GymEnv | str | None,
+        dataset: MODataset | str | os.PathLike | None,
+        learning_rate: float | Schedule,
+        cosine_lr: bool = True,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.995,
+        theta: float = 0.0,
+        bc_weight_min: float = 0.2,
+        use_dataset_preferences: bool = False,
+        policy_kwargs: dict[str, Any] | None = None,
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+    ) -> None:
+        if cosine_lr and isinstance(learning_rate, (int, float)):
+            learning_rate = CosineSchedule(learning_rate)
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size=0,
+            learning_starts=0,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            policy_kwargs=policy_kwargs,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            monitor_wrapper=False,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Box,),
+        )
+        if not 0.0 <= bc_weight_min < 1.0:
+            raise ValueError(f"bc_weight_min must lie in [0, 1), got {bc_weight_min}")
+        if theta < 0:
+            raise ValueError(f"theta must be >= 0, got {theta}")
+        self.theta = theta
+        self.bc_weight_min = bc_weight_min
+        self.use_dataset_preferences = use_dataset_preferences
+        self.prmorl_format_version = MODEL_FORMAT_VERSION
+        self.algorithm_name = type(self).__name__
+        #: Adapted behaviour-cloning weights per preference (PRMORL's :meth:`adapt_weight`), or ``None``.
+        self.bc_weights: Any = None
+        self.dataset: MODataset | None = None
+        self.replay_buffer = None
+        self.n_objectives: int | None = None
+        self.env_id: str | None = self._env_id(self.env)
+
+        if dataset is not None:
+            self.dataset = self._check_dataset(self._as_dataset(dataset))
+            self.n_objectives = self.dataset.n_objectives
+            self.env_id = self.env_id or self.dataset.env_id
+            if self.env is None:
+                self.observation_space = self.dataset.observation_space
+                self.action_space = self.dataset.action_space
+                self.n_envs = 1
+        elif self.env is not None:
+            self.n_objectives = self._env_n_objectives(self.env)
+
+    # --- set-up -------------------------------------------------------------------------------------------
+
+    @staticmethod
+    def _as_dataset(dataset: MODataset | str | os.PathLike) -> MODataset:
+        if isinstance(dataset, MODataset):
+            return dataset
+        if isinstance(dataset, (str, os.PathLike)):
+            from sb3_prmorl.data.loading import load_dataset
+
+            return load_dataset(dataset)
+        raise TypeError(f"dataset must be a MODataset or a path, got {type(dataset).__name__}")
+
+    @staticmethod
+    def _env_id(env: Any) -> str | None:
+        if env is None:
+            return None
+        specs = env.get_attr("spec") if hasattr(env, "get_attr") else [getattr(env, "spec", None)]
+        return specs[0].id if specs and specs[0] is not None else None
+
+    @staticmethod
+    def _env_n_objectives(env: Any) -> int | None:
+        reward_spaces = env.get_attr("reward_space") if hasattr(env, "get_attr") else [env.reward_space]
+        return int(reward_spaces[0].shape[0])
+
+    def _check_dataset(self, dataset: MODataset) -> MODataset:
+        """Validate the dataset and check it against the env's (or the model's) spaces."""
+        dataset.validate(str(dataset.metadata.get("source", "dataset")))
+        if not hasattr(self, "observation_space"):
+            return dataset  # no env and no model yet: the dataset defines the spaces
+        obs_shape, act_shape = self.observation_space.shape, self.action_space.shape
+        if (dataset.obs_dim,) != tuple(obs_shape):
+            raise ValueError(
+                f"The dataset's observations have shape ({dataset.obs_dim},), the env's/model's {obs_shape}"
+            )
+        if (dataset.act_dim,) != tuple(act_shape):
+            raise ValueError(f"The dataset's actions have shape ({dataset.act_dim},), the env's/model's {act_shape}")
+        assert isinstance(self.action_space, spaces.Box)
+        if not (
+            np.allclose(dataset.action_low, self.action_space.low)
+            and np.allclose(dataset.action_high, self.action_space.high)
+        ):
+            raise ValueError(
+                f"The dataset's action bounds [{dataset.action_low}, {dataset.action_high}] differ from the "
+                f"env's/model's [{self.action_space.low}, {self.action_space.high}]"
+            )
+        n_objectives = self.n_objectives
+        if n_objectives is None and self.env is not None:
+            try:
+                n_objectives = self._env_n_objectives(self.env)
+            except AttributeError as error:
+                raise ValueError(f"The env {self.env_id} has no vector reward_space") from error
+        if n_objectives is not None and dataset.n_objectives != n_objectives:
+            raise ValueError(f"The dataset has {dataset.n_objectives} objectives, the env/model {n_objectives}")
+        return dataset
+
+    def _policy_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of the policy class beyond spaces and schedule (subclasses add their own)."""
+        return {"n_objectives": self.n_objectives, **self.policy_kwargs}
+
+    def _setup_model(self) -> None:
+        if self.dataset is None and self.n_objectives is None:
+            raise ValueError(
+                f"{type(self).__name__} needs a dataset (or an env with a vector reward_space) to know its spaces"
+            )
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        self.policy = self.policy_class(
+            self.observation_space, self.action_space, self.lr_schedule, **self._policy_kwargs()
+        )
+        self.policy = self.policy.to(self.device)
+        self._create_aliases()
+        # A silent logger until learn() configures the user's, so that train() can be called on its own.
+        self._logger = Logger(folder=None, output_formats=[])
+        if self.dataset is not None:
+            observations = self.dataset.observations
+            self.policy.set_observation_statistics(observations.mean(axis=0), observations.std(axis=0))
+            self._build_buffer()
+
+    def _create_aliases(self) -> None:
+        """Expose the policy's networks as attributes (SB3's convention); subclasses list theirs."""
+
+    def _build_buffer(self) -> None:
+        assert self.dataset is not None
+        self.replay_buffer = OfflineMOBuffer(
+            self.dataset,
+            obs_mean=self.policy.obs_mean.cpu().numpy(),
+            obs_std=self.policy.obs_std.cpu().numpy(),
+            device=self.device,
+            theta=self.theta,
+            bc_weight_min=self.bc_weight_min,
+            use_dataset_preferences=self.use_dataset_preferences,
+            seed=self.seed,
+        )
+
+    def set_dataset(self, dataset: MODataset | str | os.PathLike) -> None:
+        """
+        Give the model (new) training data, keeping its networks and its state statistics.
+
+        :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file
+        """
+        self.dataset = self._check_dataset(self._as_dataset(dataset))
+        self.env_id = self.env_id or self.dataset.env_id
+        self._build_buffer()
+
+    # --- training -----------------------------------------------------------------------------------------
+
+    def _setup_learn(
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> tuple[int, BaseCallback]:
+        # SB3's version resets the env; offline learning never touches it.
+        self.start_time = time.time_ns()
+        if self.ep_info_buffer is None or reset_num_timesteps:
+            self.ep_info_buffer = deque(maxlen=self._stats_window_size)
+            self.ep_success_buffer = deque(maxlen=self._stats_window_size)
+        if reset_num_timesteps:
+            self.num_timesteps = 0
+        else:
+            total_timesteps += self.num_timesteps
+        self._total_timesteps = total_timesteps
+        self._num_timesteps_at_start = self.num_timesteps
+        if not self._custom_logger:
+            self._logger = utils.configure_logger(self.verbose, self.tensorboard_log, tb_log_name, reset_num_timesteps)
+        return total_timesteps, self._init_callback(callback, progress_bar)
+
+    def _init_callback(self, callback: MaybeCallback, progress_bar: bool = False) -> BaseCallback:
+        if isinstance(callback, list):
+            callback = CallbackList(callback)
+        if not isinstance(callback, BaseCallback):
+            callback = ConvertCallback(callback)
+        if progress_bar:
+            callback = CallbackList([callback, GradientStepProgressBar()])
+        callback.init_callback(self)
+        return callback
+
+    def learn(
+        self: SelfOfflineMOAlgorithm,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1000,
+        tb_log_name: str = "run",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfOfflineMOAlgorithm:
+        """
+        Train for ``total_timesteps`` gradient steps on the dataset.
+
+        :param total_timesteps: number of gradient (critic) steps
+        :param callback: SB3 callback(s), called once per gradient step
+        :param log_interval: gradient steps between two dumps of the logger (0: never)
+        :param tb_log_name: name of the tensorboard run
+        :param reset_num_timesteps: start counting from 0 (and restart the learning-rate schedule)
+        :param progress_bar: show a progress bar (tqdm and rich)
+        """
+        if self.replay_buffer is None:
+            raise RuntimeError("The model has no dataset to learn from: pass dataset=... or call set_dataset()")
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
+        )
+        callback.on_training_start(locals(), globals())
+        while self.num_timesteps < total_timesteps:
+            self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)
+            self.train(gradient_steps=1, batch_size=self.batch_size)
+            self.num_timesteps += 1
+            callback.update_locals(locals())
+            if not callback.on_step():
+                break
+            if log_interval > 0 and self.num_timesteps % log_interval == 0:
+                self._dump_logs()
+        callback.on_training_end()
+        return self
+
+    def _dump_logs(self) -> None:
+        elapsed = max((time.time_ns() - self.start_time) / 1e9, 1e-9)
+        self.logger.record("time/gradient_steps", self.num_timesteps)
+        self.logger.record("time/steps_per_second", int((self.num_timesteps - self._num_timesteps_at_start) / elapsed))
+        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+        self.logger.dump(step=self.num_timesteps)
+
+    # --- acting -------------------------------------------------------------------------------------------
+
+    def predict_batch(
+        self,
+        observations: np.ndarray,
+        preferences: np.ndarray,
+        bc_weights: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> np.ndarray:
+        """
+        Actions for a batch, without checks: one network call for the whole batch.
+
+        :param observations: raw observations, shape ``(batch, obs_dim)``
+        :param preferences: simplex rows, shape ``(batch, n_objectives)``
+        :param bc_weights: behaviour-cloning weights, shape ``(batch,)`` (used by PRMORL, ignored by others)
+        :param deterministic: act deterministically
+        :return: actions in the env's bounds, shape ``(batch, act_dim)``
+        """
+        raise NotImplementedError(f"{type(self).__name__} does not define predict_batch")
+
+    def _check_inputs(
+        self, observation: np.ndarray, preference: np.ndarray | list[float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Validate an observation (or batch) and preference(s); return 2-D arrays with one preference per row."""
+        obs = np.asarray(observation, dtype=np.float32)
+        obs_dim = int(np.prod(self.observation_space.shape))
+        if obs.shape[-1:] != (obs_dim,) or obs.ndim not in (1, 2):
+            raise ValueError(f"observation must have shape ({obs_dim},) or (batch, {obs_dim}), got {obs.shape}")
+        obs = obs.reshape(-1, obs_dim)
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation contains NaN or inf")
+        assert self.n_objectives is not None
+        prefs = check_preferences(preference, self.n_objectives)
+        if len(prefs) == 1:
+            prefs = np.repeat(prefs, len(obs), axis=0)
+        elif len(prefs) != len(obs):
+            raise ValueError(f"got {len(prefs)} preferences for {len(obs)} observations")
+        return obs, prefs
+
+    def predict(  # type: ignore[override]
+        self,
+        observation: np.ndarray,
+        preference: np.ndarray | list[float],
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """
+        Act for a preference.
+
+        :param observation: one observation ``(obs_dim,)`` or a batch ``(batch, obs_dim)``
+        :param preference: one preference of length ``n_objectives`` (for every row) or one per row; normalised
+            to sum to 1
+        :param deterministic: act deterministically
+        :return: the action(s), shaped like the observation's batch, and ``None`` (SB3's recurrent-state slot)
+        :raises ValueError: on a wrong observation shape or preference length, NaN or negative entries
+        """
+        obs, prefs = self._check_inputs(observation, preference)
+        actions = self.predict_batch(obs, prefs, deterministic=deterministic)
+        return (actions[0] if np.ndim(observation) == 1 else actions), None
+
+    # --- saving -------------------------------------------------------------------------------------------
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "dataset"]
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfOfflineMOAlgorithm],
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | None = None,
+        device: th.device | str = "auto",
+        dataset: MODataset | str | os.PathLike | None = None,
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfOfflineMOAlgorithm:
+        """
+        Load a model saved by :meth:`save`; the dataset is not in the file, so pass ``dataset`` to go on training.
+
+        :param path: the zip file
+        :param env: an environment to attach (its spaces are checked)
+        :param device: where to put the networks
+        :param dataset: training data to attach (its spaces are checked; the saved state statistics are kept)
+        :param custom_objects: SB3's replacements for objects that cannot be deserialised
+        :param print_system_info: print the system info stored in the file
+        :param force_reset: SB3's flag, kept for compatibility
+        :param kwargs: attributes to change on the loaded model
+        :raises ValueError: when the file is not a model of this class
+        """
+        cls._check_model_file(path)
+        model = super().load(
+            path,
+            env=env,
+            device=device,
+            custom_objects=custom_objects,
+            print_system_info=print_system_info,
+            force_reset=force_reset,
+            **kwargs,
+        )
+        if dataset is not None:
+            model.set_dataset(dataset)
+        return model
+
+    @classmethod
+    def _check_model_file(cls, path: str | pathlib.Path | io.BufferedIOBase) -> None:
+        if not isinstance(path, (str, pathlib.Path)):
+            return
+        file = pathlib.Path(path)
+        if not file.exists() and file.with_suffix(".zip").exists():
+            file = file.with_suffix(".zip")
+        if not file.exists():
+            raise FileNotFoundError(f"{path}: no such model file")
+        if not zipfile.is_zipfile(file):
+            raise ValueError(f"{file} is not an sb3-prmorl model: not a zip file")
+        with zipfile.ZipFile(file) as archive:
+            if "data" not in archive.namelist():
+                raise ValueError(f"{file} is not an sb3-prmorl model: it has no 'data' entry")
+            data = json.loads(archive.read("data"))
+        if "prmorl_format_version" not in data:
+            raise ValueError(f"{file} is not an sb3-prmorl model (an SB3 model of another algorithm?)")
+        saved_class = data.get("algorithm_name")
+        if saved_class != cls.__name__:
+            raise ValueError(
+                f"{file} holds a {saved_class} model, not a {cls.__name__} one: load it with {saved_class}.load"
+            )
+        if data["prmorl_format_version"] > MODEL_FORMAT_VERSION:
+            raise ValueError(
+                f"{file} was saved by a newer sb3-prmorl (model format {data['prmorl_format_version']}, "
+                f"this version reads up to {MODEL_FORMAT_VERSION})"
+            )
