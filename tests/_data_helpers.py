@@ -8,6 +8,7 @@ import types
 from pathlib import Path
 
 import numpy as np
+import torch as th
 
 from sb3_prmorl.data import MODataset
 
@@ -94,3 +95,37 @@ def write_running_mean_std_pickle(path: Path, stats: dict[str, tuple[np.ndarray,
             else:
                 sys.modules[name] = value
     return path
+
+
+def write_policy_folder(
+    folder: Path, n_policies: int, obs_dim: int, act_dim: int, seed: int = 0, output_scale: float = 1.0
+) -> list[dict]:
+    """
+    A PGMORL-style policy folder of random policies (``EP_policy_{i}.pt``, ``EP_env_params_{i}.pkl``,
+    ``objs.txt``); returns each policy's state dict, observation mean and variance. ``output_scale``
+    scales the last layer's weights (small values keep the actions inside the clip).
+    """
+    hidden = 64
+    generator = th.Generator().manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    folder.mkdir()
+    policies = []
+    for i in range(n_policies):
+        state = {
+            "base.actor.0.weight": th.randn(hidden, obs_dim, generator=generator, dtype=th.float64),
+            "base.actor.0.bias": th.randn(hidden, generator=generator, dtype=th.float64),
+            "base.actor.2.weight": th.randn(hidden, hidden, generator=generator, dtype=th.float64) / 8,
+            "base.actor.2.bias": th.randn(hidden, generator=generator, dtype=th.float64),
+            "dist.fc_mean.weight": th.randn(act_dim, hidden, generator=generator, dtype=th.float64) * output_scale,
+            "dist.fc_mean.bias": th.randn(act_dim, generator=generator, dtype=th.float64) / 4,
+            "dist.logstd._bias": th.zeros(act_dim, 1, dtype=th.float64),
+        }
+        th.save(state, folder / f"EP_policy_{i}.pt")
+        mean, var = rng.normal(size=obs_dim), rng.uniform(0.5, 2.0, size=obs_dim)
+        write_running_mean_std_pickle(
+            folder / f"EP_env_params_{i}.pkl",
+            {"ob_rms": (mean, var, 100.0), "ret_rms": (np.zeros(()), np.ones(()), 1.0)},
+        )
+        policies.append({"state": state, "mean": mean, "var": var})
+    np.savetxt(folder / "objs.txt", rng.uniform(1, 10, size=(n_policies, 2)), delimiter=",", fmt="%.6f")
+    return policies

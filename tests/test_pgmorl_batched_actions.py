@@ -2,42 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-import torch as th
 
 from sb3_prmorl.data.pgmorl import load_pgmorl_policies
-from tests._data_helpers import write_running_mean_std_pickle
+from tests._data_helpers import write_policy_folder
 
-OBS_DIM, ACT_DIM, HIDDEN = 5, 3, 64
-
-
-def _write_policy_folder(folder: Path, n_policies: int, seed: int = 0) -> list[dict]:
-    generator = th.Generator().manual_seed(seed)
-    rng = np.random.default_rng(seed)
-    folder.mkdir()
-    policies = []
-    for i in range(n_policies):
-        state = {
-            "base.actor.0.weight": th.randn(HIDDEN, OBS_DIM, generator=generator, dtype=th.float64),
-            "base.actor.0.bias": th.randn(HIDDEN, generator=generator, dtype=th.float64),
-            "base.actor.2.weight": th.randn(HIDDEN, HIDDEN, generator=generator, dtype=th.float64) / 8,
-            "base.actor.2.bias": th.randn(HIDDEN, generator=generator, dtype=th.float64),
-            "dist.fc_mean.weight": th.randn(ACT_DIM, HIDDEN, generator=generator, dtype=th.float64),
-            "dist.fc_mean.bias": th.randn(ACT_DIM, generator=generator, dtype=th.float64) / 4,
-            "dist.logstd._bias": th.zeros(ACT_DIM, 1, dtype=th.float64),
-        }
-        th.save(state, folder / f"EP_policy_{i}.pt")
-        mean, var = rng.normal(size=OBS_DIM), rng.uniform(0.5, 2.0, size=OBS_DIM)
-        write_running_mean_std_pickle(
-            folder / f"EP_env_params_{i}.pkl",
-            {"ob_rms": (mean, var, 100.0), "ret_rms": (np.zeros(()), np.ones(()), 1.0)},
-        )
-        policies.append({"state": state, "mean": mean, "var": var})
-    np.savetxt(folder / "objs.txt", rng.uniform(1, 10, size=(n_policies, 2)), delimiter=",", fmt="%.6f")
-    return policies
+OBS_DIM, ACT_DIM = 5, 3
 
 
 def _reference_action(policy: dict, obs: np.ndarray) -> np.ndarray:
@@ -49,7 +20,7 @@ def _reference_action(policy: dict, obs: np.ndarray) -> np.ndarray:
 
 
 def test_each_row_uses_its_own_policy(tmp_path):
-    policies = _write_policy_folder(tmp_path / "pgmorl", n_policies=4)
+    policies = write_policy_folder(tmp_path / "pgmorl", 4, OBS_DIM, ACT_DIM)
     policy_set = load_pgmorl_policies(tmp_path / "pgmorl")
     assert (policy_set.n_policies, policy_set.obs_dim, policy_set.act_dim) == (4, OBS_DIM, ACT_DIM)
     rng = np.random.default_rng(1)
@@ -62,7 +33,7 @@ def test_each_row_uses_its_own_policy(tmp_path):
 
 
 def test_nearest_policy_is_pedas_choice(tmp_path):
-    _write_policy_folder(tmp_path / "pgmorl", n_policies=4)
+    write_policy_folder(tmp_path / "pgmorl", 4, OBS_DIM, ACT_DIM)
     policy_set = load_pgmorl_policies(tmp_path / "pgmorl")
     normalised = policy_set.normalised_objectives()
     np.testing.assert_allclose(normalised.sum(axis=1), 1.0)
@@ -72,7 +43,7 @@ def test_nearest_policy_is_pedas_choice(tmp_path):
 def test_missing_folder_says_what_is_missing(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"objs.txt is missing.*EP_policy_\{i\}.pt.*PEDA"):
         load_pgmorl_policies(tmp_path / "nowhere")
-    _write_policy_folder(tmp_path / "pgmorl", n_policies=3)
+    write_policy_folder(tmp_path / "pgmorl", 3, OBS_DIM, ACT_DIM)
     (tmp_path / "pgmorl" / "EP_env_params_1.pkl").unlink()
     with pytest.raises(FileNotFoundError, match=r"lists 3 policies but EP_env_params_1.pkl"):
         load_pgmorl_policies(tmp_path / "pgmorl")

@@ -46,9 +46,9 @@ class PGMORLPolicySet:
     :param folder: where they were read from
     """
 
-    weights: dict[str, tuple[th.Tensor, th.Tensor]]
-    obs_mean: th.Tensor
-    obs_var: th.Tensor
+    weights: dict[str, tuple[np.ndarray, np.ndarray]]
+    obs_mean: np.ndarray
+    obs_var: np.ndarray
     objectives: np.ndarray
     folder: Path
 
@@ -87,7 +87,6 @@ class PGMORLPolicySet:
         distances = np.sum((self.normalised_objectives()[None] - preferences[:, None]) ** 2, axis=2)
         return np.argmin(distances, axis=1).astype(np.int64)
 
-    @th.no_grad()
     def act(self, observations: np.ndarray, policy_indices: np.ndarray) -> np.ndarray:
         """
         The deterministic action of policy ``policy_indices[k]`` at ``observations[k]``, for every row at once.
@@ -96,21 +95,22 @@ class PGMORLPolicySet:
         :param policy_indices: shape ``(m,)``, each in ``[0, n_policies)``
         :return: actions in [-1, 1], shape ``(m, act_dim)``, float64
         """
-        index = th.as_tensor(np.asarray(policy_indices, dtype=np.int64))
-        x = th.as_tensor(np.asarray(observations, dtype=np.float64))
+        index = np.asarray(policy_indices, dtype=np.int64)
+        x = np.asarray(observations, dtype=np.float64)
         if x.ndim != 2 or x.shape[1] != self.obs_dim or index.shape != (x.shape[0],):
             raise ValueError(
                 f"observations must have shape (m, {self.obs_dim}) and policy_indices (m,), "
-                f"got {tuple(x.shape)} and {tuple(index.shape)}"
+                f"got {x.shape} and {index.shape}"
             )
-        x = ((x - self.obs_mean[index]) / th.sqrt(self.obs_var[index] + _OBS_EPSILON)).clamp(-_OBS_CLIP, _OBS_CLIP)
+        x = np.clip((x - self.obs_mean[index]) / np.sqrt(self.obs_var[index] + _OBS_EPSILON), -_OBS_CLIP, _OBS_CLIP)
         for name in ("actor0", "actor2", "fc_mean"):
             weight, bias = self.weights[name]
-            # One matrix-vector product per row with that row's policy: (m, out, in) @ (m, in, 1).
-            x = th.bmm(weight[index], x.unsqueeze(2)).squeeze(2) + bias[index]
+            # One matrix-vector product per row with that row's policy. numpy's einsum, single-threaded, beats
+            # torch.bmm at these sizes, most of all on a shared machine where torch's thread pool stalls.
+            x = np.einsum("moi,mi->mo", weight[index], x) + bias[index]
             if name != "fc_mean":
-                x = th.tanh(x)
-        return x.clamp(-1.0, 1.0).numpy()
+                x = np.tanh(x)
+        return np.clip(x, -1.0, 1.0)
 
 
 def load_pgmorl_policies(folder: str | os.PathLike[str]) -> PGMORLPolicySet:
@@ -160,8 +160,8 @@ def load_pgmorl_policies(folder: str | os.PathLike[str]) -> PGMORLPolicySet:
         means.append(th.as_tensor(params["ob_rms"].mean, dtype=th.float64))
         variances.append(th.as_tensor(params["ob_rms"].var, dtype=th.float64))
     try:
-        weights = {name: (th.stack(w), th.stack(b)) for name, (w, b) in layers.items()}
-        obs_mean, obs_var = th.stack(means), th.stack(variances)
+        weights = {name: (th.stack(w).numpy(), th.stack(b).numpy()) for name, (w, b) in layers.items()}
+        obs_mean, obs_var = th.stack(means).numpy(), th.stack(variances).numpy()
     except RuntimeError as error:
         raise ValueError(f"{folder}: the policies do not all have the same shapes ({error})") from error
     return PGMORLPolicySet(weights=weights, obs_mean=obs_mean, obs_var=obs_var, objectives=objectives, folder=folder)
