@@ -1,0 +1,43 @@
+"""Atomic file writes: write to a temporary file beside the target, then rename it into place."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """
+    Yield a temporary path in the target's folder; on success it replaces ``path`` in one ``os.replace``.
+
+    A reader never sees a half-written file, and a failed write leaves the old file (if any) untouched.
+
+    :param path: the final file path; its folder is created if missing
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # Keep the suffix so writers that pick a format from the extension (savefig) still do.
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}", dir=target.parent)
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, target)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
+    """
+    Write ``text`` (UTF-8) to ``path`` atomically.
+
+    :param path: the file path
+    :param text: the content
+    """
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
