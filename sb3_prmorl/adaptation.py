@@ -1,0 +1,370 @@
+"""Regularization weight adaptation (the paper's Algorithm 2): choose ``w_bc`` per target preference online.
+
+A trained PRMORL policy acts for any augmented preference ``w_hat = ((1 - w_bc) w, w_bc)``; which ``w_bc`` gives
+the best utility ``w . R`` differs between preferences (it follows how well the data cover them). Before
+evaluation, a few trajectories per preference tune it: a truncated Gaussian over ``[w_bc_min, 1]`` is moved by a
+score-function gradient of the expected utility, and its mean is kept. The result is a :class:`BCWeightTable`
+that interpolates between the adapted preferences.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+
+from sb3_prmorl.evaluation import (
+    ADAPTATION_STREAM,
+    PreferencePolicy,
+    default_bc_weight,
+    episode_seeds,
+    resolve_env_id,
+    rollout_preferences,
+)
+from sb3_prmorl.preferences import check_preferences, evaluation_preferences
+
+#: The adaptation methods of :func:`adapt_bc_weights`.
+METHODS = ("gradient", "oracle", "fixed")
+
+
+class BCWeightTable:
+    """
+    Adapted behaviour-cloning weights at a set of preferences, with a lookup for any preference.
+
+    For 2 objectives the lookup interpolates linearly along the simplex edge (in ``w_0``) and holds the end
+    values beyond the adapted range; otherwise it takes the nearest adapted preference (Euclidean).
+
+    :param preferences: the adapted preferences, shape ``(n, n_objectives)``
+    :param weights: the ``w_bc`` of each, shape ``(n,)``, within ``[0, 1]``
+    :param metadata: how the table was made (method, settings, per-iteration history), JSON-compatible values
+    """
+
+    def __init__(
+        self,
+        preferences: np.ndarray | list[list[float]],
+        weights: np.ndarray | list[float],
+        metadata: dict[str, Any] | None = None,
+    ) -> None:
+        prefs = np.asarray(preferences, dtype=np.float64)
+        if prefs.ndim != 2 or prefs.shape[0] == 0:
+            raise ValueError(f"preferences must have shape (n, n_objectives) with n >= 1, got {prefs.shape}")
+        self.preferences = check_preferences(prefs, prefs.shape[1])
+        self.weights = np.asarray(weights, dtype=np.float64).reshape(-1)
+        if self.weights.shape != (len(self.preferences),):
+            raise ValueError(f"need one weight per preference ({len(self.preferences)}), got shape {np.shape(weights)}")
+        if not np.all(np.isfinite(self.weights)) or np.any((self.weights < 0) | (self.weights > 1)):
+            raise ValueError(f"weights must lie in [0, 1], got values in [{self.weights.min()}, {self.weights.max()}]")
+        self.metadata: dict[str, Any] = dict(metadata or {})
+        if self.n_objectives == 2:
+            # np.interp wants increasing, distinct abscissae: average the weights of repeated preferences.
+            self._edge_x, inverse = np.unique(self.preferences[:, 0], return_inverse=True)
+            self._edge_y = np.bincount(inverse, weights=self.weights) / np.bincount(inverse)
+
+    @property
+    def n_objectives(self) -> int:
+        """Number of objectives."""
+        return int(self.preferences.shape[1])
+
+    def __len__(self) -> int:
+        return len(self.preferences)
+
+    def lookup(self, preferences: np.ndarray | list[float]) -> np.ndarray:
+        """
+        The ``w_bc`` for each preference.
+
+        :param preferences: one preference or one per row (normalised to sum to 1)
+        :return: shape ``(n,)``
+        """
+        prefs = check_preferences(preferences, self.n_objectives)
+        if self.n_objectives == 2:
+            return np.interp(prefs[:, 0], self._edge_x, self._edge_y)
+        distances = ((prefs[:, None, :] - self.preferences[None, :, :]) ** 2).sum(axis=2)
+        return self.weights[np.argmin(distances, axis=1)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The table as JSON-compatible values."""
+        return {"preferences": self.preferences.tolist(), "weights": self.weights.tolist(), "metadata": self.metadata}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> BCWeightTable:
+        """
+        Rebuild a table from :meth:`to_dict` output.
+
+        :param data: the dict
+        """
+        missing = [key for key in ("preferences", "weights") if key not in data]
+        if missing:
+            raise ValueError(f"not a BCWeightTable: missing keys {missing}")
+        return cls(data["preferences"], data["weights"], data.get("metadata"))
+
+    def __repr__(self) -> str:
+        method = self.metadata.get("method", "?")
+        return (
+            f"BCWeightTable(n_preferences={len(self)}, n_objectives={self.n_objectives}, method={method!r}, "
+            f"weights in [{self.weights.min():.3g}, {self.weights.max():.3g}])"
+        )
+
+
+# --- the truncated Gaussian on [low, high] ------------------------------------------------------------------
+
+
+def truncated_normal_log_prob(x: th.Tensor, mean: th.Tensor, std: th.Tensor, low: float, high: float) -> th.Tensor:
+    """
+    Log-density of ``N(mean, std)`` truncated to ``[low, high]``, differentiable in ``mean`` and ``std``
+    (the normaliser ``Phi(beta) - Phi(alpha)`` included, so the score is that of the truncated law).
+
+    Accurate while ``mean`` lies in ``[low, high]`` (adaptation keeps it there): then ``Phi(beta) >= 0.5`` and
+    the normaliser never suffers cancellation.
+
+    :param x: points in ``[low, high]``, broadcastable against ``mean``
+    :param mean: location of the underlying normal
+    :param std: its scale (> 0)
+    :param low: lower truncation bound
+    :param high: upper truncation bound
+    :return: log-densities, the broadcast shape
+    """
+    alpha = (low - mean) / std
+    beta = (high - mean) / std
+    log_normaliser = th.log(th.special.ndtr(beta) - th.special.ndtr(alpha))
+    z = (x - mean) / std
+    return -0.5 * z**2 - 0.5 * math.log(2.0 * math.pi) - th.log(std) - log_normaliser
+
+
+def sample_truncated_normal(
+    mean: th.Tensor, std: th.Tensor, low: float, high: float, n: int, generator: th.Generator | None = None
+) -> th.Tensor:
+    """
+    ``n`` draws per entry of ``mean`` from ``N(mean, std)`` truncated to ``[low, high]``, by the inverse CDF
+    (all entries at once).
+
+    :param mean: shape ``(P,)``
+    :param std: shape ``(P,)``
+    :param low: lower bound
+    :param high: upper bound
+    :param n: draws per entry
+    :param generator: torch generator, for reproducibility
+    :return: shape ``(P, n)``, within ``[low, high]``
+    """
+    mean = mean[:, None]
+    std = std[:, None]
+    cdf_low = th.special.ndtr((low - mean) / std)
+    cdf_high = th.special.ndtr((high - mean) / std)
+    uniform = th.rand(mean.shape[0], n, generator=generator, dtype=mean.dtype)
+    draws = mean + std * th.special.ndtri(cdf_low + uniform * (cdf_high - cdf_low))
+    # ndtri of a probability rounded to 0 or 1 is infinite; the clamp puts such draws on the bound.
+    return draws.clamp(low, high)
+
+
+# --- Algorithm 2 --------------------------------------------------------------------------------------------
+
+
+def _normalised_advantages(utilities: np.ndarray, eps: float = 1e-8) -> np.ndarray:
+    """Utilities minus their per-row mean (the baseline), over their per-row std: unit scale at any return size."""
+    centred = utilities - utilities.mean(axis=1, keepdims=True)
+    return centred / (utilities.std(axis=1, keepdims=True) + eps)
+
+
+def adapt_bc_weights(
+    model: PreferencePolicy,
+    env: str | gym.Env | Any | None,
+    preferences: np.ndarray | list[float] | None = None,
+    n_iterations: int = 3,
+    n_trajectories: int = 10,
+    learning_rate: float = 0.01,
+    init_mean: float | None = None,
+    init_std: float = 0.2,
+    seed: int = 0,
+    method: str = "gradient",
+    oracle_grid_size: int = 20,
+    oracle_episodes: int = 5,
+    fixed_weight: float | None = None,
+    n_updates: int = 20,
+    std_bounds: tuple[float, float] = (0.01, 1.0),
+    deterministic: bool = True,
+    max_steps: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    backend: str = "auto",
+    progress_bar: bool = False,
+) -> BCWeightTable:
+    """
+    Adapt the behaviour-cloning weight ``w_bc`` to each target preference (the paper's Algorithm 2).
+
+    ``method="gradient"`` (the paper): per preference a Gaussian ``N(mu, sigma)`` truncated to
+    ``[w_bc_min, 1]``. Each of ``n_iterations`` iterations draws ``n_trajectories`` weights per preference,
+    runs every preference's trajectories in one batched rollout, scores each by ``w . R(tau)``, and takes
+    ``n_updates`` Adam steps on ``(mu, log sigma)`` of the surrogate ``-mean[rho * A]``, where
+    ``rho = p(w_bc) / p_old(w_bc)`` and ``A`` the utility minus its mean (the baseline) divided by its
+    standard deviation. The first step's gradient is exactly the REINFORCE score-function gradient (``rho = 1``);
+    later steps reuse the batch through the importance ratio. The score is that of the truncated law, the
+    normaliser's dependence on ``(mu, sigma)`` included. The returned weight is ``mu``.
+
+    Differences from the authors' code, and why: the paper says truncated Gaussian; their code samples a
+    tanh-squashed Gaussian mapped onto ``[w_bc_min, 1]``. We follow the paper. Like their code we use Adam
+    with learning rate 0.01 and 20 updates per iteration (one update per iteration would move ``mu`` by at most
+    ``3 * 0.01``), clip ``sigma`` (their log-std clip is [-3, 0] in the pre-tanh space; here ``std_bounds`` in
+    ``w_bc`` units) and start at the middle of the range (their pre-tanh mean 0 is ``w_bc = 0.6``). We divide
+    the advantage by its standard deviation (they do not) so the surrogate has unit scale whatever the size of
+    the returns; Adam is nearly scale-invariant, so this changes little beyond robustness. ``mu`` is projected
+    back onto ``[w_bc_min, 1]`` after each step, which keeps the returned weight a trained one.
+
+    ``method="oracle"``: ``oracle_grid_size`` equidistant weights in ``[w_bc_min, 1]``, each run for
+    ``oracle_episodes`` episodes at every preference (all in one batched rollout, the same reset seeds for
+    every weight of a preference), and the weight with the best mean utility kept. ``method="fixed"``:
+    ``fixed_weight`` (or the model's default) everywhere, without rollouts.
+
+    :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param preferences: target preferences; ``None`` is the evaluation grid (101 points for 2 objectives)
+    :param n_iterations: iterations N of the gradient method (3 in the paper)
+    :param n_trajectories: trajectories K per preference and iteration (10 in the paper)
+    :param learning_rate: Adam learning rate on ``(mu, log sigma)``
+    :param init_mean: initial ``mu``; ``None`` is the model's default weight
+    :param init_std: initial ``sigma``
+    :param seed: seed of the weight draws and of the episode resets
+    :param method: ``"gradient"``, ``"oracle"`` or ``"fixed"``
+    :param oracle_grid_size: number of candidate weights of the oracle
+    :param oracle_episodes: episodes per preference and candidate of the oracle
+    :param fixed_weight: the weight of ``method="fixed"``; ``None`` is the model's default weight
+    :param n_updates: Adam steps per iteration of the gradient method
+    :param std_bounds: ``sigma`` is kept within these bounds
+    :param deterministic: act deterministically in the rollouts
+    :param max_steps: cut episodes after this many steps (``None``: the env's own limit)
+    :param env_kwargs: keyword arguments for the env
+    :param backend: the rollout backend (see :func:`sb3_prmorl.rollout.run_episodes`)
+    :param progress_bar: show a progress bar over each rollout's time steps
+    :return: the adapted weights, with the settings and per-iteration history in ``metadata``
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    n_objectives = int(model.n_objectives)
+    prefs = check_preferences(
+        evaluation_preferences(n_objectives) if preferences is None else preferences, n_objectives
+    )
+    low, high = float(model.bc_weight_min), 1.0
+    if not 0.0 <= low < high:
+        raise ValueError(f"model.bc_weight_min must lie in [0, 1), got {low}")
+
+    if method == "fixed":
+        weight = default_bc_weight(model) if fixed_weight is None else float(fixed_weight)
+        if not 0.0 <= weight <= 1.0:
+            raise ValueError(f"fixed_weight must lie in [0, 1], got {weight}")
+        return BCWeightTable(prefs, np.full(len(prefs), weight), {"method": "fixed"})
+
+    env_id = resolve_env_id(env, model)
+    rollout_kwargs = dict(
+        deterministic=deterministic,
+        max_steps=max_steps,
+        env_kwargs=env_kwargs,
+        backend=backend,
+        progress_bar=progress_bar,
+    )
+    if method == "oracle":
+        return _oracle(model, env_id, prefs, low, high, oracle_grid_size, oracle_episodes, seed, rollout_kwargs)
+
+    if n_iterations < 1 or n_trajectories < 2 or n_updates < 1:
+        raise ValueError(
+            "need n_iterations >= 1, n_trajectories >= 2 (the mean baseline needs two) and n_updates >= 1, got "
+            f"{n_iterations}, {n_trajectories} and {n_updates}"
+        )
+    min_std, max_std = std_bounds
+    if not 0.0 < min_std <= init_std <= max_std:
+        raise ValueError(f"need 0 < std_bounds[0] <= init_std <= std_bounds[1], got {init_std} and {std_bounds}")
+    start = default_bc_weight(model) if init_mean is None else float(init_mean)
+    if not low <= start <= high:
+        raise ValueError(f"init_mean must lie in [bc_weight_min, 1] = [{low}, {high}], got {start}")
+
+    n_prefs = len(prefs)
+    mean = th.full((n_prefs,), start, dtype=th.float64, requires_grad=True)
+    log_std = th.full((n_prefs,), math.log(init_std), dtype=th.float64, requires_grad=True)
+    # Adam's moments are per element, so one optimiser over all preferences updates each independently.
+    optimizer = th.optim.Adam([mean, log_std], lr=learning_rate)
+    generator = th.Generator().manual_seed(seed)
+    seeds = episode_seeds(seed, n_prefs, n_iterations * n_trajectories, ADAPTATION_STREAM)
+    history: dict[str, list] = {"mean": [], "std": [], "utility": []}
+
+    for iteration in range(n_iterations):
+        with th.no_grad():
+            draws = sample_truncated_normal(mean, log_std.exp(), low, high, n_trajectories, generator)
+            old_log_prob = truncated_normal_log_prob(draws, mean[:, None], log_std.exp()[:, None], low, high)
+        columns = slice(iteration * n_trajectories, (iteration + 1) * n_trajectories)
+        returns = rollout_preferences(
+            model,
+            env_id,
+            np.repeat(prefs, n_trajectories, axis=0),
+            draws.numpy().reshape(-1),
+            seeds[:, columns].reshape(-1),
+            **rollout_kwargs,
+        ).returns.reshape(n_prefs, n_trajectories, n_objectives)
+        utilities = np.einsum("pko,po->pk", returns, prefs)
+        advantages = th.as_tensor(_normalised_advantages(utilities))
+        history["mean"].append(mean.detach().numpy().tolist())
+        history["std"].append(log_std.detach().exp().numpy().tolist())
+        history["utility"].append(utilities.mean(axis=1).tolist())
+
+        for _ in range(n_updates):
+            log_prob = truncated_normal_log_prob(draws, mean[:, None], log_std.exp()[:, None], low, high)
+            ratio = th.exp(log_prob - old_log_prob)
+            # Summed over preferences so each preference's gradient does not shrink with their number.
+            loss = -(ratio * advantages).mean(dim=1).sum()
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            with th.no_grad():
+                mean.clamp_(low, high)
+                log_std.clamp_(math.log(min_std), math.log(max_std))
+
+    history["mean"].append(mean.detach().numpy().tolist())
+    history["std"].append(log_std.detach().exp().numpy().tolist())
+    metadata = {
+        "method": "gradient",
+        "n_iterations": n_iterations,
+        "n_trajectories": n_trajectories,
+        "learning_rate": learning_rate,
+        "n_updates": n_updates,
+        "seed": seed,
+        "env_id": env_id,
+        "history": history,
+    }
+    return BCWeightTable(prefs, mean.detach().numpy().clip(low, high), metadata)
+
+
+def _oracle(
+    model: PreferencePolicy,
+    env_id: str,
+    prefs: np.ndarray,
+    low: float,
+    high: float,
+    grid_size: int,
+    n_episodes: int,
+    seed: int,
+    rollout_kwargs: dict[str, Any],
+) -> BCWeightTable:
+    """The oracle of :func:`adapt_bc_weights`: the best of a grid of weights, all evaluated in one rollout."""
+    if grid_size < 1 or n_episodes < 1:
+        raise ValueError(f"oracle_grid_size and oracle_episodes must be >= 1, got {grid_size} and {n_episodes}")
+    n_prefs, n_objectives = prefs.shape
+    grid = np.linspace(low, high, grid_size)
+    # Rows ordered (preference, candidate, episode); every candidate of a preference sees the same resets.
+    seeds = episode_seeds(seed, n_prefs, n_episodes, ADAPTATION_STREAM)
+    returns = rollout_preferences(
+        model,
+        env_id,
+        np.repeat(prefs, grid_size * n_episodes, axis=0),
+        np.tile(np.repeat(grid, n_episodes), n_prefs),
+        np.repeat(seeds[:, None, :], grid_size, axis=1).reshape(-1),
+        **rollout_kwargs,
+    ).returns.reshape(n_prefs, grid_size, n_episodes, n_objectives)
+    utilities = np.einsum("pgeo,po->pg", returns, prefs) / n_episodes
+    best = np.argmax(utilities, axis=1)
+    metadata = {
+        "method": "oracle",
+        "grid": grid.tolist(),
+        "utilities": utilities.tolist(),
+        "oracle_episodes": n_episodes,
+        "seed": seed,
+        "env_id": env_id,
+    }
+    return BCWeightTable(prefs, grid[best], metadata)

@@ -1,0 +1,44 @@
+"""The gradient method of adapt_bc_weights: one batched rollout per iteration, mu moving towards the peak."""
+
+import numpy as np
+
+from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
+from tests._counting import count_rollouts
+from tests._toy_mo import TOY_ENV_ID, TOY_HORIZON, PeakedModel, peak_bc_weight
+
+
+def test_one_batched_rollout_per_iteration(monkeypatch):
+    sizes = count_rollouts(monkeypatch)
+    model = PeakedModel()
+    prefs = np.array([[0.1, 0.9], [0.3, 0.7], [0.8, 0.2], [1.0, 0.0]])
+    start = 0.55
+    table = adapt_bc_weights(model, TOY_ENV_ID, prefs, init_mean=start, seed=3)
+    assert isinstance(table, BCWeightTable)
+    # Algorithm 2's defaults: 3 iterations, each one batched rollout of all preferences x 10 trajectories.
+    assert sizes == [len(prefs) * 10] * 3
+    assert model.calls == [len(prefs) * 10] * (3 * TOY_HORIZON)
+    history = table.metadata["history"]
+    assert len(history["mean"]) == 4 and history["mean"][0] == [start] * len(prefs)
+    np.testing.assert_allclose(history["mean"][-1], table.weights)
+    assert np.all((table.weights >= model.bc_weight_min) & (table.weights <= 1.0))
+
+
+def test_mu_moves_towards_the_peak():
+    prefs = np.array([[0.1, 0.9], [0.3, 0.7], [0.8, 0.2], [1.0, 0.0]])
+    peaks = peak_bc_weight(prefs)  # 0.35, 0.45, 0.7, 0.8
+    start = 0.55
+    # Ten iterations rather than three: with 10 noisy trajectories each, three can overshoot a sharp peak.
+    table = adapt_bc_weights(PeakedModel(), TOY_ENV_ID, prefs, n_iterations=10, init_mean=start, seed=3)
+
+    distance = np.abs(table.weights - peaks)
+    assert np.all(distance < np.abs(start - peaks))
+    assert distance.sum() < 0.5 * np.abs(start - peaks).sum()
+    # The spread narrows as the search settles.
+    assert np.all(np.array(table.metadata["history"]["std"][-1]) < 0.2)
+
+
+def test_reproducible_for_a_seed():
+    prefs = np.array([[0.2, 0.8], [0.9, 0.1]])
+    first = adapt_bc_weights(PeakedModel(), TOY_ENV_ID, prefs, n_iterations=2, seed=7)
+    again = adapt_bc_weights(PeakedModel(), TOY_ENV_ID, prefs, n_iterations=2, seed=7)
+    np.testing.assert_array_equal(first.weights, again.weights)
