@@ -238,6 +238,7 @@ class BatchedMOEnv:
         self._qvel = slice(qpos_start + model.nq, qpos_start + model.nq + model.nv)
         self._n_ctrl = mujoco.mj_stateSize(model, _CTRL)
         self._state = np.zeros((self.n_envs, n_state), dtype=np.float64)
+        self._rollout = mujoco.rollout.Rollout(nthread=self.nthread)
 
     def _step_physics(
         self, actions: np.ndarray, indices: np.ndarray
@@ -250,17 +251,18 @@ class BatchedMOEnv:
         )
         initial = np.ascontiguousarray(self._state[indices])
         states = np.empty((n, self._frame_skip, self._state.shape[1]), dtype=np.float64)
-        with mujoco.rollout.Rollout(nthread=self.nthread) as rollout:
-            rollout.rollout(
-                [self._models[i] for i in indices],
-                self._datas,
-                initial,
-                control,
-                control_spec=_CTRL,
-                skip_checks=True,
-                nstep=self._frame_skip,
-                state=states,
-            )
+        every_env = n == self.n_envs and np.array_equal(indices, np.arange(n))
+        models = self._models if every_env else [self._models[i] for i in indices]
+        self._rollout.rollout(
+            models,
+            self._datas,
+            initial,
+            control,
+            control_spec=_CTRL,
+            skip_checks=True,
+            nstep=self._frame_skip,
+            state=states,
+        )
         final = states[:, -1]
         self._state[indices] = final
         qpos, qvel = final[:, self._qpos], final[:, self._qvel]
@@ -274,8 +276,9 @@ class BatchedMOEnv:
         return observations, rewards, terminated, truncated
 
     def close(self) -> None:
-        """Forget the physics buffers (the envs stay in the cache; see :func:`clear_env_cache`)."""
-        self._datas = []
+        """Stop the physics threads (the envs stay in the cache; see :func:`clear_env_cache`)."""
+        if self.backend == "mujoco" and self._rollout.rollout_ is not None:
+            self._rollout.close()
 
 
 def run_episodes(

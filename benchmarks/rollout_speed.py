@@ -1,0 +1,79 @@
+"""
+Env steps per second of the two rollout backends at evaluation size (101 preferences x 5 episodes).
+
+Both backends run the same seeded episodes with a cheap deterministic policy (a fixed linear map through
+tanh, small enough that HalfCheetah does not flip over); the time includes resets and the policy calls,
+not env creation (the envs are cached after a warm-up run). Reports the median of ``--repeats`` runs.
+
+Usage::
+
+    python benchmarks/rollout_speed.py [--envs 505] [--steps 100] [--repeats 3] [--out results.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sb3_prmorl.rollout import BatchedMOEnv, run_episodes
+
+
+def measure(env_id: str, backend: str, n_envs: int, steps: int, repeats: int, nthread: int) -> dict:
+    """Median env steps per second of ``repeats`` runs of ``n_envs`` episodes of ``steps`` steps."""
+    probe = BatchedMOEnv(env_id, 1)
+    weights = np.random.default_rng(0).normal(scale=0.02, size=(probe.obs_dim, probe.act_dim)).astype(np.float32)
+
+    def policy(obs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return np.tanh(obs @ weights)
+
+    seeds = np.arange(n_envs)
+    run_episodes(env_id, policy, seeds, max_steps=2, backend=backend, nthread=nthread)  # creates the envs
+    rates, lengths = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        batch = run_episodes(env_id, policy, seeds, max_steps=steps, backend=backend, nthread=nthread)
+        rates.append(batch.lengths.sum() / (time.perf_counter() - start))
+        lengths = batch.lengths
+    return {
+        "env_id": env_id,
+        "backend": backend,
+        "n_envs": n_envs,
+        "max_steps": steps,
+        "nthread": nthread,
+        "mean_length": float(np.mean(lengths)),
+        "steps_per_second_median": float(np.median(rates)),
+        "steps_per_second_all": [float(r) for r in rates],
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--envs", type=int, default=505, help="episodes run together (101 preferences x 5)")
+    parser.add_argument("--steps", type=int, default=100, help="steps per episode")
+    parser.add_argument("--repeats", type=int, default=3, help="timed runs per setting")
+    parser.add_argument("--nthread", type=int, default=2, help="threads of the mujoco backend")
+    parser.add_argument("--env-ids", nargs="+", default=["MO-HalfCheetah-v2", "MO-Swimmer-v2"])
+    parser.add_argument("--out", type=Path, default=None, help="write the results as JSON here")
+    args = parser.parse_args()
+    results = []
+    for env_id in args.env_ids:
+        for backend in ("gymnasium", "mujoco"):
+            result = measure(env_id, backend, args.envs, args.steps, args.repeats, args.nthread)
+            results.append(result)
+            print(
+                f"{env_id:18s} {backend:9s} {result['steps_per_second_median']:9.0f} env steps/s "
+                f"(median of {args.repeats}; {args.envs} envs x {args.steps} steps, mean length "
+                f"{result['mean_length']:.0f}, nthread {args.nthread})"
+            )
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"cpu_count": os.cpu_count(), "results": results}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
