@@ -161,14 +161,15 @@ def default_bc_weight(model: PreferencePolicy) -> float:
     """
     The ``w_bc`` used without an adapted table: the model's ``default_bc_weight`` where it has one (PRMORL
     does), else the middle of the training range ``[w_bc_min, 1]`` (the mean of the uniform training
-    distribution; 0.6 for the default ``w_bc_min = 0.2``).
+    distribution; 0.6 for the default ``w_bc_min = 0.2``). Models without a ``w_bc`` input (the baselines)
+    ignore the value.
 
     :param model: the model
     """
     value = getattr(model, "default_bc_weight", None)
     if value is not None:
         return float(value)
-    return 0.5 * (float(model.bc_weight_min) + 1.0)
+    return 0.5 * (float(getattr(model, "bc_weight_min", 0.0)) + 1.0)
 
 
 def resolve_bc_weights(
