@@ -234,6 +234,7 @@ def save_d4rl(
     env_id: str | None = None,
     metadata: dict[str, Any] | None = None,
     compression: str | None = "gzip",
+    extra: dict[str, np.ndarray] | None = None,
 ) -> Path:
     """
     Write flat arrays in the D4RL layout, atomically (a temporary file, then a rename).
@@ -252,6 +253,7 @@ def save_d4rl(
     :param env_id: stored as the ``env_id`` attribute
     :param metadata: provenance, stored as JSON in the ``metadata`` attribute
     :param compression: ``"gzip"``, ``"lzf"`` or ``None``
+    :param extra: further arrays of ``N`` rows by key (e.g. ``"infos/objectives"``), written as they are
     :return: the path written
     """
     arrays: dict[str, np.ndarray] = {
@@ -267,6 +269,7 @@ def save_d4rl(
         arrays["next_observations"] = np.asarray(next_observations, dtype=np.float32)
     if next_qpos is not None:
         arrays["infos/next_qpos"] = np.asarray(next_qpos, dtype=np.float64)
+    arrays.update({key: np.asarray(value) for key, value in (extra or {}).items()})
     n = len(arrays["observations"])
     for key, array in arrays.items():
         if len(array) != n:

@@ -1,0 +1,187 @@
+"""MOSB-style single-preference datasets: a SAC agent trained on the scalar reward, recorded in the D4RL layout.
+
+D4RL's MuJoCo datasets come from one SAC agent per env: ``medium`` is a partly trained policy's rollouts,
+``medium-replay`` is the replay buffer that agent filled until it reached medium performance, and
+``medium-expert`` is medium rollouts concatenated with an expert's. :func:`collect_mosb` repeats this with
+Stable-Baselines3's SAC on a ``MOSB-*-v5`` env (trained on ``info["scalar_reward"]``, the v5 env's own
+reward) and writes ``observations``, ``actions``, the scalar ``rewards``, ``terminals``, ``timeouts``,
+``infos/qpos``, ``infos/qvel``, ``next_observations`` and ``infos/next_qpos``, so that
+:func:`sb3_prmorl.data.d4rl.load_d4rl` turns the file into the two-objective dataset. ``infos/objectives``
+also stores the env's own vector reward, which the converter's recomputation must equal.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+
+from sb3_prmorl.data.d4rl import save_d4rl
+from sb3_prmorl.envs import make_env
+from sb3_prmorl.version import __version__
+
+__all__ = ["MOSB_KINDS", "ScalarRewardRecorder", "collect_mosb"]
+
+#: The dataset kinds :func:`collect_mosb` makes.
+MOSB_KINDS = ("medium", "medium-replay", "medium-expert")
+
+
+class ScalarRewardRecorder(gym.Wrapper):
+    """
+    Gives the agent the scalar reward ``info["scalar_reward"]`` of a vector-reward MuJoCo env and records every
+    transition with its simulator state, for a D4RL-layout file.
+
+    :param env: a vector-reward MuJoCo env (a ``MOSB-*`` id made by :func:`sb3_prmorl.envs.make_env`)
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.rows: dict[str, list[np.ndarray]] = defaultdict(list)
+        #: whether ``step`` records (set False to step without keeping transitions)
+        self.recording = True
+        self._observation: np.ndarray | None = None
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the env and remember the first observation."""
+        observation, info = self.env.reset(**kwargs)
+        self._observation = observation
+        return observation, info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Step the env, record the transition, and return the scalar reward."""
+        data = self.env.unwrapped.data
+        qpos, qvel = data.qpos.copy(), data.qvel.copy()
+        space = self.env.action_space
+        action = np.clip(np.asarray(action, dtype=np.float32), space.low, space.high)
+        observation, objectives, terminated, truncated, info = self.env.step(action)
+        if not self.recording:
+            self._observation = observation
+            return observation, float(info["scalar_reward"]), terminated, truncated, info
+        for key, value in (
+            ("observations", self._observation),
+            ("actions", action),
+            ("rewards", info["scalar_reward"]),
+            ("objectives", objectives),
+            ("terminals", terminated),
+            ("timeouts", truncated and not terminated),
+            ("qpos", qpos),
+            ("qvel", qvel),
+            ("next_observations", observation),
+            ("next_qpos", self.env.unwrapped.data.qpos.copy()),
+        ):
+            self.rows[key].append(np.asarray(value))
+        self._observation = observation
+        return observation, float(info["scalar_reward"]), terminated, truncated, info
+
+    def take(self, first: int = 0) -> dict[str, np.ndarray]:
+        """
+        The transitions recorded from index ``first`` on, as arrays; a last unfinished episode ends in a timeout
+        (the collection cut it).
+
+        :param first: the first transition to return
+        """
+        arrays = {key: np.stack(values[first:]) for key, values in self.rows.items()}
+        if len(arrays["terminals"]) and not (arrays["terminals"][-1] or arrays["timeouts"][-1]):
+            arrays["timeouts"][-1] = True
+        return arrays
+
+
+def _rollout(model: Any, env_id: str, n_steps: int, seed: int, env_kwargs: dict[str, Any]) -> dict[str, np.ndarray]:
+    """``n_steps`` transitions of the SAC policy (stochastic, as D4RL's were), episode after episode."""
+    recorder = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
+    observation, _ = recorder.reset(seed=seed)
+    for _ in range(n_steps):
+        action, _ = model.predict(observation, deterministic=False)
+        observation, _, terminated, truncated, _ = recorder.step(action)
+        if terminated or truncated:
+            observation, _ = recorder.reset()
+    recorder.close()
+    return recorder.take()
+
+
+def collect_mosb(
+    env_id: str,
+    kind: Literal["medium", "medium-replay", "medium-expert"],
+    path: str | os.PathLike[str],
+    train_timesteps: int = 200_000,
+    n_steps: int = 1_000_000,
+    expert_timesteps: int | None = None,
+    seed: int = 0,
+    sac_kwargs: dict[str, Any] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    progress_bar: bool = False,
+) -> Path:
+    """
+    Train SAC on the scalar reward of a ``MOSB-*-v5`` env and write a D4RL-layout file of the chosen kind.
+
+    :param env_id: e.g. ``"MOSB-HalfCheetah-v5"``
+    :param kind: ``"medium"`` (``n_steps`` of the SAC policy after ``train_timesteps``), ``"medium-replay"``
+        (every transition of those ``train_timesteps``, the replay buffer), or ``"medium-expert"`` (``n_steps``
+        of the medium policy followed by ``n_steps`` of the same agent trained on to ``expert_timesteps``)
+    :param path: the ``.hdf5`` file to write
+    :param train_timesteps: SAC steps to the medium policy (D4RL stopped at about a third of expert return)
+    :param n_steps: transitions per rolled-out policy
+    :param expert_timesteps: total SAC steps of the expert (``"medium-expert"`` only; default 5x medium)
+    :param seed: seeds SAC and the envs
+    :param sac_kwargs: further arguments of ``stable_baselines3.SAC``
+    :param env_kwargs: arguments of the env
+    :param progress_bar: show SAC's progress bar
+    :return: the path written
+    """
+    from stable_baselines3 import SAC
+
+    if kind not in MOSB_KINDS:
+        raise ValueError(f"kind must be one of {MOSB_KINDS}, got {kind!r}")
+    env_kwargs = dict(env_kwargs or {})
+    expert_timesteps = expert_timesteps if expert_timesteps is not None else 5 * train_timesteps
+    if kind == "medium-expert" and expert_timesteps <= train_timesteps:
+        raise ValueError(f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({train_timesteps})")
+    started = time.time()
+    training = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
+    training.reset(seed=seed)
+    model = SAC("MlpPolicy", training, seed=seed, verbose=0, **(sac_kwargs or {}))
+    model.learn(total_timesteps=train_timesteps, progress_bar=progress_bar)
+    if kind == "medium-replay":
+        arrays = training.take()
+    else:
+        arrays = _rollout(model, env_id, n_steps, seed + 1, env_kwargs)
+        if kind == "medium-expert":
+            training.recording = False  # the expert's training transitions are not part of the data
+            model.learn(total_timesteps=expert_timesteps - train_timesteps, reset_num_timesteps=False)
+            expert = _rollout(model, env_id, n_steps, seed + 2, env_kwargs)
+            arrays = {key: np.concatenate((arrays[key], expert[key])) for key in arrays}
+    training.close()
+    metadata = {
+        "collector": "sb3_prmorl.data.mosb.collect_mosb",
+        "env_id": env_id,
+        "kind": kind,
+        "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
+        "train_timesteps": train_timesteps,
+        "expert_timesteps": expert_timesteps if kind == "medium-expert" else None,
+        "n_steps": n_steps,
+        "seed": seed,
+        "sac_kwargs": {key: repr(value) for key, value in (sac_kwargs or {}).items()},
+        "collection_seconds": round(time.time() - started, 2),
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+        "library_version": __version__,
+    }
+    return save_d4rl(
+        path,
+        observations=arrays["observations"],
+        actions=arrays["actions"],
+        rewards=arrays["rewards"],
+        terminals=arrays["terminals"],
+        timeouts=arrays["timeouts"],
+        qpos=arrays["qpos"],
+        qvel=arrays["qvel"],
+        next_observations=arrays["next_observations"],
+        next_qpos=arrays["next_qpos"],
+        env_id=env_id,
+        metadata=metadata,
+        extra={"infos/objectives": arrays["objectives"]},
+    )

@@ -1,0 +1,53 @@
+"""collect_mosb writes a D4RL-layout file that load_d4rl turns back into the env's own vector rewards."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+from sb3_prmorl.data.d4rl import D4RL_KEYS, load_d4rl
+from sb3_prmorl.data.mosb import collect_mosb
+
+TINY_SAC = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [32, 32]}}
+
+
+def _check(path, env_id, n_rows):
+    with h5py.File(path) as file:
+        assert all(key in file for key in D4RL_KEYS)
+        objectives = file["infos/objectives"][()]
+        scalar = file["rewards"][()]
+        assert file.attrs["env_id"] == env_id
+    dataset = load_d4rl(path)
+    assert dataset.env_id == env_id and dataset.n_transitions == n_rows == len(scalar)
+    # The converter's recomputed [vx + 1, 5 - |a|^2] is exactly what the env returned.
+    np.testing.assert_allclose(dataset.rewards, objectives, rtol=1e-5, atol=1e-5)
+    assert dataset.metadata["x_velocity_qvel_fallback_steps"] == 0
+    ends = np.cumsum(dataset.trajectory_lengths) - 1
+    assert (dataset.terminals | dataset.timeouts)[ends].all()
+    return dataset
+
+
+def test_medium_expert_is_medium_then_expert_rollouts(tmp_path):
+    kind = "medium-expert"
+    path = collect_mosb(
+        "MOSB-HalfCheetah-v5",
+        kind,
+        tmp_path / "d.hdf5",
+        train_timesteps=150,
+        n_steps=120,
+        expert_timesteps=200,
+        sac_kwargs=TINY_SAC,
+    )
+    dataset = _check(path, "MOSB-HalfCheetah-v5", 240)
+    # The 1000-step episodes are cut by the collection: one medium and one expert trajectory.
+    assert dataset.trajectory_lengths.tolist() == [120, 120]
+    assert dataset.metadata["file_metadata"]["kind"] == kind
+
+
+def test_medium_replay_is_the_training_buffer(tmp_path):
+    # Hopper falls over under an untrained SAC, so the buffer holds true terminals.
+    path = collect_mosb(
+        "MOSB-Hopper-v5", "medium-replay", tmp_path / "d.hdf5", train_timesteps=200, sac_kwargs=TINY_SAC
+    )
+    dataset = _check(path, "MOSB-Hopper-v5", 200)
+    assert dataset.terminals.sum() >= 2
