@@ -59,7 +59,8 @@ class EnsembleLinear(nn.Module):
         :param detach_params: use the weights without tracking gradients to them
         :return: shape ``(members, batch, out)``
         """
-        weight, bias = self.weight[members], self.bias[members]
+        # Indexing with the full slice would add a slice-backward (a zero-fill and copy) per layer.
+        weight, bias = (self.weight, self.bias) if members == slice(None) else (self.weight[members], self.bias[members])
         if detach_params:
             weight, bias = weight.detach(), bias.detach()
         if x.dim() == 2:

@@ -10,6 +10,7 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn.utils import clip_grad_norm_
 
+from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
@@ -308,6 +309,56 @@ class PRMORL(OfflineMOAlgorithm):
         obs, prefs = self._check_inputs(observation, preference)
         actions = self.predict_batch(obs, prefs, self.bc_weights_for(prefs, bc_weight), deterministic)
         return (actions[0] if np.ndim(observation) == 1 else actions), None
+
+    # --- deployment -------------------------------------------------------------------------------------
+
+    def adapt_weight(
+        self,
+        env: GymEnv | str | None = None,
+        preference: np.ndarray | list[float] | None = None,
+        n_iterations: int = 3,
+        n_trajectories: int = 10,
+        method: str = "gradient",
+        **kwargs: Any,
+    ) -> np.ndarray:
+        """
+        Regularization Weight Adaptation (the paper's Algorithm 2): tune w_bc for each target preference from a few
+        trajectories, all preferences' trajectories of an iteration in one batched rollout.
+
+        The weights are kept in :attr:`bc_weights` (merged with earlier adaptations, newer values winning at the
+        same preference), so that ``predict(obs, preference)`` uses them, interpolated between adapted
+        preferences; ``save``/``load`` keep them.
+
+        :param env: an env id or env; ``None`` uses the model's env, else the dataset's env id
+        :param preference: one preference or one per row; ``None`` is the evaluation grid (101 for 2 objectives)
+        :param n_iterations: iterations N (3 in the paper)
+        :param n_trajectories: trajectories K per preference and iteration (10 in the paper)
+        :param method: ``"gradient"`` (Algorithm 2), ``"oracle"`` (a grid of 20 weights, the best kept) or
+            ``"fixed"`` (``fixed_weight=...`` everywhere)
+        :param kwargs: further arguments of :func:`sb3_prmorl.adaptation.adapt_bc_weights`
+        :return: the adapted w_bc, one per preference
+        """
+        table = adapt_bc_weights(
+            self,
+            self.env if env is None and self.env is not None else env,
+            preference,
+            n_iterations=n_iterations,
+            n_trajectories=n_trajectories,
+            method=method,
+            **kwargs,
+        )
+        adapted = table.weights.copy()
+        if self.bc_weights is not None:
+            old = self.bc_weights
+            # Keep the earlier preferences that this adaptation did not revisit.
+            kept = ~np.any(np.all(np.isclose(old.preferences[:, None], table.preferences[None]), axis=2), axis=1)
+            table = BCWeightTable(
+                np.concatenate((old.preferences[kept], table.preferences)),
+                np.concatenate((old.weights[kept], table.weights)),
+                metadata=table.metadata,
+            )
+        self.bc_weights = table
+        return adapted
 
     # --- saving -------------------------------------------------------------------------------------------
 
