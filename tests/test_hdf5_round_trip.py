@@ -52,3 +52,15 @@ def test_newer_format_version_is_refused(tmp_path):
         file.attrs["format_version"] = FORMAT_VERSION + 1
     with pytest.raises(DatasetError, match="format_version"):
         load_hdf5(path)
+
+
+def test_shifted_next_observations_are_stored_once_per_trajectory(tmp_path):
+    dataset = random_dataset(lengths=(5, 1, 7))
+    ends = np.cumsum(dataset.trajectory_lengths) - 1
+    inner = np.setdiff1d(np.arange(dataset.n_transitions), ends)
+    dataset.next_observations[inner] = dataset.observations[inner + 1]
+    path = save_dataset(dataset, tmp_path / "data.h5")
+    with h5py.File(path) as file:
+        assert "next_observations" not in file and file["next_observations_last"].shape == (3, 3)
+        assert file.attrs["next_observations_layout"] == "shifted"
+    assert_same_data(dataset, load_hdf5(path))

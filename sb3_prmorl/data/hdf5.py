@@ -7,7 +7,10 @@ Layout (format version 1)::
     /observations           float32 (N, obs_dim)
     /actions                float32 (N, act_dim)
     /rewards                float32 (N, n_objectives)
-    /next_observations      float32 (N, obs_dim)
+    /next_observations      float32 (N, obs_dim), or, where every trajectory's next observations are its
+                            observations shifted by one (collected data), only
+    /next_observations_last float32 (n_trajectories, obs_dim), with the attribute
+                            next_observations_layout = "shifted" (about 40% smaller files)
     /terminals              bool (N,)      true terminal states only
     /timeouts               bool (N,)      time-limit ends
     /trajectory_lengths     int64 (n_trajectories,)
@@ -48,7 +51,6 @@ _REQUIRED = (
     "observations",
     "actions",
     "rewards",
-    "next_observations",
     "terminals",
     "timeouts",
     "trajectory_lengths",
@@ -78,7 +80,6 @@ def save_dataset(
         "observations": dataset.observations,
         "actions": dataset.actions,
         "rewards": dataset.rewards,
-        "next_observations": dataset.next_observations,
         "terminals": dataset.terminals,
         "timeouts": dataset.timeouts,
         "trajectory_lengths": dataset.trajectory_lengths,
@@ -87,12 +88,18 @@ def save_dataset(
     }
     if dataset.behaviour_preferences is not None:
         arrays["behaviour_preferences"] = dataset.behaviour_preferences
+    shifted = _next_observations_are_shifted(dataset)
+    if shifted:
+        arrays["next_observations_last"] = dataset.next_observations[np.cumsum(dataset.trajectory_lengths) - 1]
+    else:
+        arrays["next_observations"] = dataset.next_observations
     with atomic_path(path) as temporary, h5py.File(temporary, "w") as file:
         file.attrs["format"] = FORMAT_NAME
         file.attrs["format_version"] = FORMAT_VERSION
         file.attrs["env_id"] = dataset.env_id or ""
         file.attrs["metadata"] = metadata_json
         file.attrs["library_version"] = __version__
+        file.attrs["next_observations_layout"] = "shifted" if shifted else "full"
         for key, array in arrays.items():
             file.create_dataset(key, data=array, **(options if array.size > 1 else {}))
     return Path(path)
@@ -128,12 +135,22 @@ def load_hdf5(path: str | os.PathLike[str], n_objectives: int | None = None) -> 
         for key in _REQUIRED:
             if key not in file:
                 raise DatasetError(f"{source}: missing key '{key}'")
-        arrays = {key: file[key][()] for key in (*_REQUIRED, *_OPTIONAL) if key in file}
+        layout = attr_text(file.attrs.get("next_observations_layout", "full"))
+        next_key = {"full": "next_observations", "shifted": "next_observations_last"}.get(layout)
+        if next_key is None:
+            raise DatasetError(f"{source}: attribute 'next_observations_layout' is {layout!r}, not 'full' or 'shifted'")
+        if next_key not in file:
+            raise DatasetError(f"{source}: missing key '{next_key}'")
+        arrays = {key: file[key][()] for key in (*_REQUIRED, *_OPTIONAL, next_key) if key in file}
         env_id = attr_text(file.attrs.get("env_id", "")) or None
         try:
             metadata = json.loads(attr_text(file.attrs.get("metadata", "{}")))
         except json.JSONDecodeError as error:
             raise DatasetError(f"{source}: attribute 'metadata' is not valid JSON ({error})") from error
+    if layout == "shifted":
+        arrays["next_observations"] = _unshift(
+            source, arrays["observations"], arrays["next_observations_last"], arrays["trajectory_lengths"]
+        )
     dataset = MODataset(
         observations=arrays["observations"],
         actions=arrays["actions"],
@@ -150,6 +167,28 @@ def load_hdf5(path: str | os.PathLike[str], n_objectives: int | None = None) -> 
     )
     dataset.validate(source, n_objectives=n_objectives)
     return dataset
+
+
+def _next_observations_are_shifted(dataset: MODataset) -> bool:
+    """Whether each trajectory's next observations are its observations one step on (then one row suffices)."""
+    same = np.all(dataset.next_observations[:-1] == dataset.observations[1:], axis=1)
+    inner = np.ones(dataset.n_transitions - 1, dtype=bool)
+    inner[np.cumsum(dataset.trajectory_lengths)[:-1] - 1] = False
+    return bool(np.all(same[inner]))
+
+
+def _unshift(source: str, observations: np.ndarray, last: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Rebuild ``next_observations`` from the observations and each trajectory's last next observation."""
+    lengths = np.asarray(lengths, dtype=np.int64).reshape(-1)
+    if last.ndim != 2 or last.shape != (len(lengths), observations.shape[1]) or lengths.sum() != len(observations):
+        raise DatasetError(
+            f"{source}: 'next_observations_last' has shape {last.shape}, expected ({len(lengths)}, "
+            f"{observations.shape[1]}) with trajectory lengths summing to {len(observations)}"
+        )
+    next_observations = np.empty_like(observations)
+    next_observations[:-1] = observations[1:]
+    next_observations[np.cumsum(lengths) - 1] = last
+    return next_observations
 
 
 def compression_options(compression: str | None, compression_level: int = 4) -> dict[str, Any]:
