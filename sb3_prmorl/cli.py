@@ -1,0 +1,323 @@
+"""The ``sb3-prmorl`` command line: train, evaluate, adapt, collect, info and plot."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from sb3_prmorl.data.dataset import DatasetError, MODataset
+from sb3_prmorl.data.loading import load_dataset
+from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
+from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
+from sb3_prmorl.preferences import evaluation_preferences
+from sb3_prmorl.prmorl import PRMORL
+
+POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}
+
+
+class CommandError(Exception):
+    """A bad argument or input, reported as one line without a traceback."""
+
+
+def _policy_name(value: str) -> str:
+    name = POLICIES.get(value.lower(), value)
+    if name not in PRMORL.policy_aliases:
+        raise argparse.ArgumentTypeError(f"unknown policy {value!r}; choose from {', '.join(POLICIES)}")
+    return name
+
+
+def _preference_grid(n_objectives: int, divisions: int | None) -> np.ndarray:
+    return evaluation_preferences(n_objectives, divisions)
+
+
+def _load_model(path: str, dataset: MODataset | None = None) -> PRMORL:
+    try:
+        return PRMORL.load(path, device="cpu", dataset=dataset)
+    except (FileNotFoundError, ValueError) as error:
+        raise CommandError(str(error)) from error
+
+
+def _load_dataset(source: str) -> MODataset:
+    try:
+        return load_dataset(source)
+    except (FileNotFoundError, DatasetError, ValueError) as error:
+        raise CommandError(str(error)) from error
+
+
+def format_table(rows: Sequence[tuple[str, float, float, float | None]]) -> str:
+    """A plain-text table of (name, Hv, Sp, EU) rows."""
+    lines = [f"{'':<24}{'Hv':>14}{'Sp':>14}{'EU':>14}"]
+    for name, hv, sp, eu in rows:
+        eu_text = f"{eu:>14.4g}" if eu is not None else f"{'-':>14}"
+        lines.append(f"{name:<24}{hv:>14.4g}{sp:>14.4g}{eu_text}")
+    return "\n".join(lines)
+
+
+def behaviour_row(dataset: MODataset, ref_point: np.ndarray) -> tuple[str, float, float, None]:
+    """The behaviour data's own front ("B" in the paper's tables)."""
+    returns = dataset.trajectory_returns()
+    return ("behaviour data (B)", hypervolume(returns, ref_point), sparsity(pareto_front(returns)), None)
+
+
+def _evaluate_and_report(
+    model: PRMORL,
+    args: argparse.Namespace,
+    output: Path | None,
+    dataset: MODataset | None,
+    label: str,
+) -> ParetoFrontResult:
+    """Adapt (if asked), evaluate, print the Hv/Sp/EU table and write the JSON and the plot."""
+    assert model.n_objectives is not None
+    preferences = _preference_grid(model.n_objectives, args.divisions)
+    rows = []
+    bc_weight = args.bc_weight
+    if args.adapt != "none" and bc_weight is None:
+        fixed = evaluate_pareto_front(
+            model,
+            args.env,
+            preferences,
+            n_episodes=args.episodes,
+            seed=args.seed,
+            max_steps=args.max_steps,
+            progress_bar=args.progress,
+        )
+        rows.append(
+            (f"{label}, w_bc={model.default_bc_weight:g}", fixed.hypervolume, fixed.sparsity, fixed.expected_utility)
+        )
+        started = time.perf_counter()
+        model.adapt_weight(
+            args.env,
+            preferences,
+            method=args.adapt,
+            seed=args.seed + 1,
+            max_steps=args.max_steps,
+            progress_bar=args.progress,
+        )
+        print(f"adapted w_bc at {len(preferences)} preferences ({args.adapt}) in {time.perf_counter() - started:.1f} s")
+    result = evaluate_pareto_front(
+        model,
+        args.env,
+        preferences,
+        n_episodes=args.episodes,
+        bc_weight=bc_weight,
+        seed=args.seed,
+        max_steps=args.max_steps,
+        progress_bar=args.progress,
+    )
+    suffix = "adapted w_bc" if args.adapt != "none" and bc_weight is None else f"w_bc={result.bc_weights[0]:g}"
+    rows.append((f"{label}, {suffix}", result.hypervolume, result.sparsity, result.expected_utility))
+    if dataset is not None and dataset.n_objectives == model.n_objectives:
+        rows.append(behaviour_row(dataset, result.ref_point))
+    print(format_table(rows))
+    if output is not None:
+        output.mkdir(parents=True, exist_ok=True)
+        result.to_json(output / "front.json")
+        print(f"wrote {output / 'front.json'}")
+        try:
+            result.plot(output / "front.png", dataset=dataset)
+            print(f"wrote {output / 'front.png'}")
+        except ImportError as error:
+            print(f"no plot: {error}")
+    return result
+
+
+def cmd_train(args: argparse.Namespace) -> None:
+    """Train PRMORL on a dataset; optionally evaluate the front."""
+    from stable_baselines3.common.logger import configure
+
+    dataset = _load_dataset(args.dataset)
+    output = Path(args.output)
+    model = PRMORL(
+        args.policy,
+        dataset=dataset,
+        batch_size=args.batch_size,
+        theta=args.theta,
+        bc_scale=args.bc_scale,
+        seed=args.seed,
+        device=args.device,
+        verbose=args.verbose,
+    )
+    formats = ["csv"] + (["stdout"] if args.verbose else [])
+    model.set_logger(configure(str(output), formats))
+    print(f"training {args.policy} on {dataset} for {args.steps} gradient steps")
+    started = time.perf_counter()
+    model.learn(args.steps, log_interval=args.log_interval, progress_bar=args.progress)
+    elapsed = time.perf_counter() - started
+    model.save(output / "model.zip")
+    print(f"trained in {elapsed:.1f} s ({args.steps / elapsed:.1f} steps/s); wrote {output / 'model.zip'}")
+    if args.evaluate:
+        args.env = args.env or dataset.env_id
+        if args.env is None:
+            raise CommandError("the dataset names no env id: pass --env to evaluate")
+        _evaluate_and_report(model, args, output, dataset, args.policy)
+        model.save(output / "model.zip")  # now with the adapted weights
+
+
+def cmd_evaluate(args: argparse.Namespace) -> None:
+    """Evaluate a saved model over the preference grid."""
+    model = _load_model(args.model)
+    dataset = _load_dataset(args.dataset) if args.dataset else None
+    args.env = args.env or model.env_id
+    if args.env is None:
+        raise CommandError("the model knows no env id: pass --env")
+    _evaluate_and_report(model, args, Path(args.output) if args.output else None, dataset, Path(args.model).stem)
+
+
+def cmd_adapt(args: argparse.Namespace) -> None:
+    """Adapt w_bc per preference and save the model with the weights."""
+    model = _load_model(args.model)
+    env = args.env or model.env_id
+    if env is None:
+        raise CommandError("the model knows no env id: pass --env")
+    assert model.n_objectives is not None
+    preferences = _preference_grid(model.n_objectives, args.divisions)
+    weights = model.adapt_weight(
+        env,
+        preferences,
+        n_iterations=args.iterations,
+        n_trajectories=args.trajectories,
+        method=args.method,
+        seed=args.seed,
+        max_steps=args.max_steps,
+        progress_bar=args.progress,
+    )
+    output = args.output or args.model
+    model.save(output)
+    print(
+        f"adapted w_bc at {len(weights)} preferences: min {weights.min():.3f}, mean {weights.mean():.3f}, "
+        f"max {weights.max():.3f}; wrote {output}"
+    )
+
+
+def cmd_collect(args: argparse.Namespace) -> None:
+    """Regenerate a D4MORL-style dataset with the PGMORL behaviour policies."""
+    from sb3_prmorl.data.collect import collect_d4morl
+    from sb3_prmorl.data.hdf5 import save_dataset
+
+    started = time.perf_counter()
+    try:
+        dataset = collect_d4morl(
+            args.env, args.pgmorl, args.n_trajectories, quality=args.quality, seed=args.seed, progress_bar=args.progress
+        )
+    except FileNotFoundError as error:
+        raise CommandError(str(error)) from error
+    path = save_dataset(dataset, args.output)
+    print(f"collected {dataset} in {time.perf_counter() - started:.1f} s; wrote {path}")
+
+
+def cmd_info(args: argparse.Namespace) -> None:
+    """Print a dataset's summary."""
+    dataset = _load_dataset(args.dataset)
+    summary = dataset.summary()
+    ref = np.zeros(dataset.n_objectives)
+    summary["behaviour_front_hypervolume"] = hypervolume(dataset.trajectory_returns(), ref)
+    print(json.dumps(summary, indent=2, default=str))
+
+
+def cmd_plot(args: argparse.Namespace) -> None:
+    """Plot a saved evaluation result over a dataset's trajectory returns."""
+    try:
+        result = ParetoFrontResult.from_json(args.result)
+    except (FileNotFoundError, ValueError, KeyError) as error:
+        raise CommandError(f"{args.result}: {error}") from error
+    dataset = _load_dataset(args.dataset) if args.dataset else None
+    result.plot(args.output, dataset=dataset)
+    print(f"wrote {args.output}")
+
+
+def _add_evaluation_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", help="Gymnasium env id (default: the model's or dataset's)")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per preference (default 5)")
+    parser.add_argument("--divisions", type=int, help="preference lattice divisions (default: 101 points for 2 obj.)")
+    parser.add_argument("--bc-weight", type=float, help="a fixed w_bc for every preference (skips adaptation)")
+    parser.add_argument(
+        "--adapt",
+        choices=["gradient", "oracle", "none"],
+        default="gradient",
+        help="adapt w_bc per preference before evaluating (default: gradient, Algorithm 2)",
+    )
+    parser.add_argument("--max-steps", type=int, help="cut episodes after this many steps (default: the env's)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    parser = argparse.ArgumentParser(prog="sb3-prmorl", description=__doc__)
+    parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide progress bars")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train PRMORL on a dataset")
+    train.add_argument("--dataset", default="embedded", help="dataset file, minari:<id>, or 'embedded' (default)")
+    train.add_argument("--policy", type=_policy_name, default="MSEPolicy", help="mse, cvae or diffusion")
+    train.add_argument("--steps", type=int, default=3000, help="gradient steps (default 3000)")
+    train.add_argument("--batch-size", type=int, default=256)
+    train.add_argument("--theta", type=float, default=0.0, help="PrefID threshold (default 0)")
+    train.add_argument("--bc-scale", type=float, help="eta (default: the policy's D4MORL value)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--device", default="auto")
+    train.add_argument("--log-interval", type=int, default=1000)
+    train.add_argument("--verbose", type=int, default=0)
+    train.add_argument("--output", default="runs/prmorl", help="folder for model.zip, progress.csv, front.json/png")
+    train.add_argument("--evaluate", action="store_true", help="evaluate the front after training")
+    _add_evaluation_arguments(train)
+    train.set_defaults(func=cmd_train)
+
+    evaluate = commands.add_parser("evaluate", help="evaluate a saved model's Pareto front")
+    evaluate.add_argument("model", help="model .zip")
+    evaluate.add_argument("--dataset", help="dataset for the behaviour column B and the plot background")
+    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--output", help="folder for front.json and front.png")
+    _add_evaluation_arguments(evaluate)
+    evaluate.set_defaults(func=cmd_evaluate)
+
+    adapt = commands.add_parser("adapt", help="adapt w_bc per preference (Algorithm 2) and save the model")
+    adapt.add_argument("model", help="model .zip")
+    adapt.add_argument("--env")
+    adapt.add_argument("--method", choices=["gradient", "oracle"], default="gradient")
+    adapt.add_argument("--iterations", type=int, default=3)
+    adapt.add_argument("--trajectories", type=int, default=10)
+    adapt.add_argument("--divisions", type=int)
+    adapt.add_argument("--max-steps", type=int)
+    adapt.add_argument("--seed", type=int, default=0)
+    adapt.add_argument("--output", help="where to save the adapted model (default: overwrite MODEL)")
+    adapt.set_defaults(func=cmd_adapt)
+
+    collect = commands.add_parser("collect", help="regenerate a D4MORL-style dataset from PGMORL policies")
+    collect.add_argument("--env", default="MO-HalfCheetah-v2")
+    collect.add_argument("--pgmorl", required=True, help="folder of EP_policy_*.pt, EP_env_params_*.pkl, objs.txt")
+    collect.add_argument("--quality", choices=["expert", "amateur"], default="expert")
+    collect.add_argument("--n-trajectories", type=int, default=1000)
+    collect.add_argument("--seed", type=int, default=0)
+    collect.add_argument("--output", required=True, help="the .h5 file to write")
+    collect.set_defaults(func=cmd_collect)
+
+    info = commands.add_parser("info", help="summarise a dataset")
+    info.add_argument("dataset", nargs="?", default="embedded")
+    info.set_defaults(func=cmd_info)
+
+    plot = commands.add_parser("plot", help="plot a front.json over a dataset's trajectory returns")
+    plot.add_argument("result", help="front.json written by evaluate or train --evaluate")
+    plot.add_argument("--dataset")
+    plot.add_argument("--output", default="front.png")
+    plot.set_defaults(func=cmd_plot)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except CommandError as error:
+        print(f"sb3-prmorl {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

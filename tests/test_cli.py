@@ -1,0 +1,58 @@
+"""The command line: info, train --evaluate, evaluate, adapt and plot run end to end; bad input is one clear line."""
+
+import json
+
+import numpy as np
+import pytest
+
+from sb3_prmorl import MODataset
+from sb3_prmorl.cli import main
+from sb3_prmorl.data.hdf5 import save_dataset
+from sb3_prmorl.rollout import run_episodes
+
+FAST = ["--max-steps", "15", "--divisions", "3", "--episodes", "1"]
+
+
+@pytest.fixture(scope="module")
+def dataset_file(tmp_path_factory):
+    rng = np.random.default_rng(0)
+    batch = run_episodes(
+        "MO-HalfCheetah-v2", lambda o, i: rng.uniform(-1, 1, (len(o), 6)), seeds=range(6), max_steps=15, record=True
+    )
+    dataset = MODataset.from_trajectories(batch.trajectories, env_id="MO-HalfCheetah-v2")
+    return str(save_dataset(dataset, tmp_path_factory.mktemp("data") / "tiny.h5"))
+
+
+def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
+    run = tmp_path / "run"
+    args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "10", "--batch-size", "16"]
+    assert main([*args, "--evaluate", *FAST, "--output", str(run)]) == 0
+    out = capsys.readouterr().out
+    assert "adapted w_bc" in out and "behaviour data (B)" in out and "Hv" in out
+    assert (run / "model.zip").exists() and (run / "front.json").exists() and (run / "front.png").exists()
+    assert len(json.loads((run / "front.json").read_text())["preferences"]) == 4
+
+    assert main(["--no-progress", "evaluate", str(run / "model.zip"), "--adapt", "none", "--bc-weight", "0.7", *FAST]) == 0
+    assert "w_bc=0.7" in capsys.readouterr().out
+    adapted = tmp_path / "adapted.zip"
+    adapt = ["adapt", str(run / "model.zip"), "--iterations", "1", "--trajectories", "2", "--divisions", "2"]
+    assert main(["--no-progress", *adapt, "--max-steps", "15", "--output", str(adapted)]) == 0
+    assert adapted.exists()
+    assert main(["plot", str(run / "front.json"), "--dataset", dataset_file, "--output", str(tmp_path / "p.png")]) == 0
+    assert (tmp_path / "p.png").stat().st_size > 0
+
+
+def test_info(dataset_file, capsys):
+    assert main(["info", dataset_file]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["n_trajectories"] == 6 and summary["behaviour_front_hypervolume"] > 0
+
+
+def test_bad_inputs_are_reported(tmp_path, capsys):
+    assert main(["info", str(tmp_path / "missing.h5")]) == 2
+    assert "missing.h5" in capsys.readouterr().err
+    (tmp_path / "bad.zip").write_text("nope")
+    assert main(["evaluate", str(tmp_path / "bad.zip")]) == 2
+    assert "not an sb3-prmorl model" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["train", "--policy", "transformer"])
