@@ -91,7 +91,23 @@ class OfflineMOBuffer:
 
         :param batch_size: number of transitions
         """
-        indices = th.randint(0, self.size, (batch_size,), device=self.device, generator=self.generator)
+        return self.gather(self.sample_indices(batch_size))
+
+    def sample_indices(self, batch_size: int) -> th.Tensor:
+        """
+        ``batch_size`` transition indices drawn uniformly (with replacement), for :meth:`gather`.
+
+        :param batch_size: number of transitions
+        """
+        return th.randint(0, self.size, (batch_size,), device=self.device, generator=self.generator)
+
+    def gather(self, indices: th.Tensor) -> PreferenceBatch:
+        """
+        The batch of the given transitions, with a fresh target preference and w_bc for each.
+
+        :param indices: transition indices, shape ``(batch,)``
+        """
+        batch_size = len(indices)
         anchors = self.trajectory_preferences[self.trajectory_ids[indices]]
         preferences = sample_near_preferences(anchors, self.theta, generator=self.generator)
         bc_weights = th.empty(batch_size, 1, device=self.device).uniform_(

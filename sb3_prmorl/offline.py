@@ -14,7 +14,7 @@ import pathlib
 import time
 import zipfile
 from collections import deque
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch as th
@@ -90,6 +90,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     """
 
     replay_buffer: OfflineMOBuffer | None  # type: ignore[assignment]
+    #: The buffer built over the dataset; a subclass may extend it (MORvS adds returns-to-go).
+    buffer_class: ClassVar[type[OfflineMOBuffer]] = OfflineMOBuffer
 
     def __init__(
         self,
@@ -240,7 +242,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
     def _build_buffer(self) -> None:
         assert self.dataset is not None
-        self.replay_buffer = OfflineMOBuffer(
+        self.replay_buffer = self.buffer_class(
             self.dataset,
             obs_mean=self.policy.obs_mean.cpu().numpy(),
             obs_std=self.policy.obs_std.cpu().numpy(),
