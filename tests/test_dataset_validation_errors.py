@@ -75,6 +75,12 @@ def test_objective_count_differs_from_the_env(h5_file):
         load_dataset(h5_file, n_objectives=3)
 
 
+def test_objective_count_read_from_the_registered_env(tmp_path):
+    path = save_dataset(random_dataset(n_objectives=3), tmp_path / "three.h5")
+    with pytest.raises(DatasetError, match=r"three.h5: 'rewards' has 3 objectives but the environment has 2"):
+        load_dataset(path, env_id="MO-HalfCheetah-v2")
+
+
 def test_empty_dataset(tmp_path):
     path = tmp_path / "empty.pkl"
     path.write_bytes(pickle.dumps([]))

@@ -88,15 +88,11 @@ def env_objective_count(env_id: str) -> int | None:
     """
     import gymnasium as gym
 
-    try:
-        from sb3_prmorl.envs import register_envs
+    from sb3_prmorl.envs import make_env
 
-        register_envs()
-    except ImportError:
-        pass
     if env_id not in gym.registry:
         return None
-    env = gym.make(env_id)
+    env = make_env(env_id)
     try:
         reward_space = getattr(env.unwrapped, "reward_space", None)
         return None if reward_space is None else int(reward_space.shape[0])
