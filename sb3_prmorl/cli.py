@@ -74,6 +74,10 @@ def _evaluate_and_report(
 ) -> ParetoFrontResult:
     """Adapt (if asked), evaluate, print the Hv/Sp/EU table and write the JSON and the plot."""
     assert model.n_objectives is not None
+    if args.max_steps is None and dataset is not None and dataset.metadata.get("max_steps"):
+        # Compare like with like: the behaviour front B holds returns of episodes cut at this length.
+        args.max_steps = int(dataset.metadata["max_steps"])
+        print(f"evaluating {args.max_steps}-step episodes, the length the dataset was collected with")
     preferences = _preference_grid(model.n_objectives, args.divisions)
     rows = []
     bc_weight = args.bc_weight
