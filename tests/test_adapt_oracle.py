@@ -33,5 +33,7 @@ def test_bad_input_is_named():
         adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], method="grid")
     with pytest.raises(ValueError, match="init_mean"):
         adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], init_mean=0.1)
+    with pytest.raises(ValueError, match="ratio_clip"):
+        adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], ratio_clip=1.5)
     with pytest.raises(ValueError, match="n_trajectories >= 2"):
         adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], n_trajectories=1)
