@@ -41,6 +41,8 @@ def test_d4rl_hdf5(tmp_path):
     assert detect_format(path) == "d4rl"
     dataset = load_dataset(path, env_id="HalfCheetah-v5")
     assert dataset.n_objectives == 2 and dataset.env_id == "HalfCheetah-v5"
+    # Without an env id, the step length comes from D4RL's file name.
+    assert load_dataset(path).metadata["dt"] == 0.05
 
 
 def test_unknown_formats_name_the_file(tmp_path):

@@ -134,7 +134,7 @@ def load_d4rl(
     :param path: the file
     :param env_id: the Gymnasium id the data belong to (also the source of ``dt`` when not given); ``None``
         takes the file's ``env_id`` attribute where there is one
-    :param dt: the environment step length; ``None`` infers it from the env id
+    :param dt: the environment step length; ``None`` infers it from the env id, else from the file name
     :param speed_offset: see :func:`mosb_objectives`
     :param energy_offset: see :func:`mosb_objectives`
     :raises DatasetError: naming the file, the key and the problem
@@ -148,9 +148,11 @@ def load_d4rl(
         attrs = {key: attr_text(value) for key, value in file.attrs.items()}
     env_id = env_id or attrs.get("env_id") or None
     if dt is None:
-        if env_id is None:
-            raise DatasetError(f"{source}: the env id is unknown, so is dt; pass env_id or dt")
-        dt = env_dt(env_id)
+        # D4RL's own files record no env, but their names do ("halfcheetah-medium-v2.hdf5").
+        try:
+            dt = env_dt(env_id or Path(path).name)
+        except ValueError as error:
+            raise DatasetError(f"{source}: cannot tell the env's step length dt; pass env_id or dt") from error
 
     n = len(arrays["observations"])
     for key, array in arrays.items():
