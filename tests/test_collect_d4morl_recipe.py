@@ -81,3 +81,8 @@ def test_swimmer_amateur_takes_random_actions_instead_of_deterministic_ones(tmp_
     # The random branch draws each dimension independently, so the two ratios differ there.
     ratios = dataset.actions / deterministic
     assert 0.2 < np.mean(np.abs(ratios[:, 0] - ratios[:, 1]) > 1e-3) < 0.5
+
+
+def test_a_folder_for_another_env_is_refused(folder):
+    with pytest.raises(ValueError, match=r"take 17 observations.*MO-Swimmer-v2 has observation shape \(8,\)"):
+        collect_d4morl("MO-Swimmer-v2", folder, 2)

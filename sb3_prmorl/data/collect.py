@@ -12,6 +12,7 @@ import numpy as np
 
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.data.pgmorl import PGMORLPolicySet, load_pgmorl_policies
+from sb3_prmorl.envs import make_env
 from sb3_prmorl.rollout import run_episodes
 from sb3_prmorl.version import __version__
 
@@ -144,6 +145,14 @@ def collect_d4morl(
     if n_trajectories < 1:
         raise ValueError(f"n_trajectories must be >= 1, got {n_trajectories}")
     policies = load_pgmorl_policies(pgmorl_dir)
+    env = make_env(env_id)
+    obs_shape, act_shape = env.observation_space.shape, env.action_space.shape
+    env.close()
+    if obs_shape != (policies.obs_dim,) or act_shape != (policies.act_dim,):
+        raise ValueError(
+            f"the policies of {pgmorl_dir} take {policies.obs_dim} observations and give {policies.act_dim} actions, "
+            f"but {env_id} has observation shape {obs_shape} and action shape {act_shape}: wrong folder?"
+        )
     preference_rng, seed_rng, noise_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
     if isinstance(preferences, str):
         if preferences != "uniform":
