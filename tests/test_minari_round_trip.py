@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from sb3_prmorl.data import DatasetError
+from sb3_prmorl.data.loading import load_dataset
 from tests._data_helpers import assert_same_data, random_dataset
 
 minari = pytest.importorskip("minari", reason="minari (the [minari] extra) is not installed")
@@ -34,6 +35,7 @@ def test_round_trip_keeps_vector_rewards(tmp_path, monkeypatch):
     np.testing.assert_array_equal(loaded.next_observations[inner], dataset.observations[inner + 1])
     loaded.next_observations = dataset.next_observations
     assert_same_data(dataset, loaded)
+    assert load_dataset("minari:prmorl/toy/vector-v0").n_transitions == 13
 
 
 def test_missing_dataset_is_not_downloaded(tmp_path, monkeypatch):
