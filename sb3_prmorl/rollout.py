@@ -13,7 +13,8 @@ one call, and lets finished episodes drop out. Two backends step the envs:
   the env's own batched functions, so the results equal the ``"gymnasium"`` backend's bit for bit.
 
 ``"auto"`` takes ``"mujoco"`` where it applies. Envs are kept in a cache between calls (creating a MuJoCo
-env takes milliseconds; see :func:`clear_env_cache`), and each is reset with its seed before use.
+env takes milliseconds; see :func:`clear_env_cache`): a :class:`BatchedMOEnv` borrows them and gives them back
+on :meth:`~BatchedMOEnv.close`, so two batches never share an env, and each is reset with its seed before use.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
 _FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 
+# Idle envs by configuration; a BatchedMOEnv takes what it needs and puts them back when closed.
 _ENV_CACHE: dict[tuple[str, int | None, str], list[gymnasium.Env]] = {}
 
 
@@ -62,21 +64,25 @@ class EpisodeBatch:
 
 
 def clear_env_cache() -> None:
-    """Close and forget the envs that :class:`BatchedMOEnv` keeps between calls."""
+    """Close and forget the idle envs kept between calls of :func:`run_episodes`."""
     for envs in _ENV_CACHE.values():
         for env in envs:
             env.close()
     _ENV_CACHE.clear()
 
 
-def _cached_envs(env_id: str, n_envs: int, max_steps: int | None, env_kwargs: dict[str, Any]) -> list[gymnasium.Env]:
-    """``n_envs`` envs of one configuration, from the cache where possible."""
-    key = (env_id, max_steps, repr(sorted(env_kwargs.items())))
-    envs = _ENV_CACHE.setdefault(key, [])
+def _cache_key(env_id: str, max_steps: int | None, env_kwargs: dict[str, Any]) -> tuple[str, int | None, str]:
+    return env_id, max_steps, repr(sorted(env_kwargs.items()))
+
+
+def _borrow_envs(env_id: str, n_envs: int, max_steps: int | None, env_kwargs: dict[str, Any]) -> list[gymnasium.Env]:
+    """``n_envs`` envs of one configuration: idle ones from the cache first, new ones for the rest."""
+    idle = _ENV_CACHE.setdefault(_cache_key(env_id, max_steps, env_kwargs), [])
+    envs = [idle.pop() for _ in range(min(n_envs, len(idle)))]
     make_kwargs = dict(env_kwargs) if max_steps is None else {**env_kwargs, "max_episode_steps": max_steps}
     while len(envs) < n_envs:
         envs.append(make_env(env_id, **make_kwargs))
-    return envs[:n_envs]
+    return envs
 
 
 def _batched_physics_problem(env: gymnasium.Env) -> str | None:
@@ -122,8 +128,17 @@ class BatchedMOEnv:
         if nthread < 0:
             raise ValueError(f"nthread must be >= 0, got {nthread}")
         self.env_id = env_id
-        self.envs = _cached_envs(env_id, n_envs, max_steps, dict(env_kwargs or {}))
-        first = self.envs[0]
+        self._cache_key = _cache_key(env_id, max_steps, dict(env_kwargs or {}))
+        self._n_envs = int(n_envs)
+        self.envs = _borrow_envs(env_id, n_envs, max_steps, dict(env_kwargs or {}))
+        try:
+            self._configure(max_steps, backend, nthread)
+        except BaseException:
+            _ENV_CACHE.setdefault(self._cache_key, []).extend(self.envs)
+            raise
+
+    def _configure(self, max_steps: int | None, backend: str, nthread: int) -> None:
+        env_id, first = self.env_id, self.envs[0]
         limit = max_steps if max_steps is not None else (first.spec.max_episode_steps if first.spec else None)
         if limit is None:
             raise ValueError(f"{env_id} has no time limit (max_episode_steps); pass max_steps")
@@ -142,14 +157,14 @@ class BatchedMOEnv:
             raise ValueError(f"backend 'mujoco' cannot step {env_id}: {problem}; use backend='gymnasium'")
         self.backend = "mujoco" if backend == "mujoco" or (backend == "auto" and problem is None) else "gymnasium"
         self.nthread = int(nthread)
-        self._steps = np.zeros(n_envs, dtype=np.int64)
+        self._steps = np.zeros(self.n_envs, dtype=np.int64)
         if self.backend == "mujoco":
             self._init_physics()
 
     @property
     def n_envs(self) -> int:
         """Number of envs."""
-        return len(self.envs)
+        return self._n_envs
 
     # --- reset and step -----------------------------------------------------------------------------------
 
@@ -276,9 +291,11 @@ class BatchedMOEnv:
         return observations, rewards, terminated, truncated
 
     def close(self) -> None:
-        """Stop the physics threads (the envs stay in the cache; see :func:`clear_env_cache`)."""
+        """Stop the physics threads and give the envs back to the cache (see :func:`clear_env_cache`)."""
         if self.backend == "mujoco" and self._rollout.rollout_ is not None:
             self._rollout.close()
+        _ENV_CACHE.setdefault(self._cache_key, []).extend(self.envs)
+        self.envs = []
 
 
 def run_episodes(
@@ -315,6 +332,15 @@ def run_episodes(
     if seeds.ndim != 1 or len(seeds) == 0 or not np.issubdtype(seeds.dtype, np.integer):
         raise ValueError(f"seeds must be a non-empty 1-D sequence of integers, got {seeds!r}")
     batch = BatchedMOEnv(env_id, len(seeds), max_steps, env_kwargs, backend, nthread)
+    try:
+        return _run(batch, policy, seeds, record, progress_bar)
+    finally:
+        batch.close()
+
+
+def _run(batch: BatchedMOEnv, policy: Policy, seeds: np.ndarray, record: bool, progress_bar: bool) -> EpisodeBatch:
+    """The episode loop of :func:`run_episodes`."""
+    env_id = batch.env_id
     n, horizon = len(seeds), batch.max_steps
     observations = batch.reset(seeds)
     lengths = np.zeros(n, dtype=np.int64)
@@ -352,7 +378,6 @@ def run_episodes(
             bar.update(1)
             if len(running) == 0:
                 break
-    batch.close()
     assert returns is not None  # at least one step was taken
     trajectories = None
     if record:
