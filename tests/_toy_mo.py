@@ -14,14 +14,14 @@ TOY_HORIZON = 10
 
 class ToyMOEnv(gym.Env):
     """
-    Two objectives, reward ``1 + a + noise`` per objective for an action ``a`` in ``[-1, 1]^2``; the observation
-    holds a reset-time noise level drawn from the seed, so episodes differ only through their seeds.
+    ``n_objectives`` objectives, reward ``1 + a + noise`` per objective for an action ``a`` in ``[-1, 1]^n``; the
+    observation holds a reset-time noise level drawn from the seed, so episodes differ only through their seeds.
     """
 
-    def __init__(self, noise: float = 0.1) -> None:
+    def __init__(self, noise: float = 0.1, n_objectives: int = 2) -> None:
         self.observation_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.reward_space = spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_objectives,), dtype=np.float32)
+        self.reward_space = spaces.Box(-np.inf, np.inf, shape=(n_objectives,), dtype=np.float32)
         self.noise = noise
         self._level = 0.0
         self._t = 0
