@@ -10,7 +10,6 @@ so the policy is called once per time step for all of them.
 from __future__ import annotations
 
 import json
-import logging
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,8 +23,6 @@ from sb3_prmorl._io import atomic_path, write_text_atomic
 from sb3_prmorl.metrics import expected_utility, hypervolume, pareto_front, sparsity
 from sb3_prmorl.preferences import check_preferences, evaluation_preferences
 from sb3_prmorl.rollout import EpisodeBatch, run_episodes
-
-logger = logging.getLogger(__name__)
 
 #: Seed streams, so that evaluation and weight adaptation never reuse each other's episode seeds.
 EVALUATION_STREAM = 0
@@ -195,7 +192,6 @@ def resolve_bc_weights(
         weights = np.asarray(bc_weight, dtype=np.float64)
         if weights.ndim == 0:
             weights = np.full(n_preferences, float(weights))
-        weights = weights.reshape(-1) if weights.ndim == 1 else weights
         if weights.shape != (n_preferences,):
             raise ValueError(
                 f"bc_weight must be a float or have one entry per preference ({n_preferences}), "
