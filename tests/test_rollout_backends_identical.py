@@ -14,7 +14,15 @@ def _linear_policy(obs_dim: int, act_dim: int):
 
 @pytest.mark.parametrize(
     "env_id, obs_dim, act_dim",
-    [("MO-HalfCheetah-v2", 17, 6), ("MO-Swimmer-v2", 8, 2), ("MO-Hopper-v2", 11, 3), ("MOSB-Walker2d-v5", 17, 6)],
+    [
+        ("MO-HalfCheetah-v2", 17, 6),
+        ("MO-Swimmer-v2", 8, 2),
+        ("MO-Hopper-v2", 11, 3),
+        ("MO-Walker2d-v2", 17, 6),
+        ("MOSB-HalfCheetah-v5", 17, 6),
+        ("MOSB-Hopper-v5", 11, 3),
+        ("MOSB-Walker2d-v5", 17, 6),
+    ],
 )
 def test_backends_identical(env_id: str, obs_dim: int, act_dim: int) -> None:
     policy = _linear_policy(obs_dim, act_dim)

@@ -14,6 +14,14 @@ MuJoCo's solver warm start is disabled by default (``solver_warmstart=False``). 
 the previous step's accelerations inside ``mjData``; batched stepping shares one ``mjData`` per thread,
 so it could not reproduce a warm-started env exactly. Without it, every step's constraint solve starts
 from the unconstrained acceleration: the same physics within the solver tolerance, and slightly faster.
+
+Fidelity (``benchmarks/check_envs_vs_pgmorl.py``): rolling each PGMORL policy deterministically for one
+500-step episode reproduces ``objs.txt`` within 0.35 % / 0.05 % (run / energy, mean objective vector over
+234 policies) on ``MO-HalfCheetah-v2`` and 2.2 % / 0.6 % (174 policies) on ``MO-Swimmer-v2``, with or
+without the warm start. Hopper, Walker2d and Ant have no PGMORL policies here to check against.
+
+The reward space is ``env.unwrapped.reward_space`` (or ``env.get_wrapper_attr("reward_space")``):
+Gymnasium 1.x wrappers do not forward attributes.
 """
 
 from __future__ import annotations
