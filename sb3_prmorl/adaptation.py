@@ -18,6 +18,7 @@ import torch as th
 
 from sb3_prmorl.evaluation import (
     ADAPTATION_STREAM,
+    MAX_BATCH_EPISODES,
     PreferencePolicy,
     default_bc_weight,
     episode_seeds,
@@ -189,6 +190,7 @@ def adapt_bc_weights(
     env_kwargs: dict[str, Any] | None = None,
     backend: str = "auto",
     progress_bar: bool = False,
+    max_batch_episodes: int | None = MAX_BATCH_EPISODES,
 ) -> BCWeightTable:
     """
     Adapt the behaviour-cloning weight ``w_bc`` to each target preference (the paper's Algorithm 2).
@@ -216,9 +218,9 @@ def adapt_bc_weights(
     which keeps the returned weight one the policy was trained for.
 
     ``method="oracle"``: ``oracle_grid_size`` equidistant weights in ``[w_bc_min, 1]``, each run for
-    ``oracle_episodes`` episodes at every preference (all in one batched rollout, the same reset seeds for
-    every weight of a preference), and the weight with the best mean utility kept. ``method="fixed"``:
-    ``fixed_weight`` (or the model's default) everywhere, without rollouts.
+    ``oracle_episodes`` episodes at every preference (in batched rollouts of up to ``max_batch_episodes``
+    episodes, the same reset seeds for every weight of a preference), and the weight with the best mean
+    utility kept. ``method="fixed"``: ``fixed_weight`` (or the model's default) everywhere, without rollouts.
 
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
     :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
@@ -242,6 +244,8 @@ def adapt_bc_weights(
     :param env_kwargs: keyword arguments for the env
     :param backend: the rollout backend (see :func:`sb3_prmorl.rollout.run_episodes`)
     :param progress_bar: show a progress bar over each rollout's time steps
+    :param max_batch_episodes: the most episodes stepped together (each MuJoCo env holds about 1 MB; the
+        oracle's default 101 x 20 x 5 episodes then run in 5 batches); ``None``: all of them
     :return: the adapted weights, with the settings and per-iteration history in ``metadata``
     """
     if method not in METHODS:
@@ -267,6 +271,7 @@ def adapt_bc_weights(
         env_kwargs=env_kwargs,
         backend=backend,
         progress_bar=progress_bar,
+        max_batch_episodes=max_batch_episodes,
     )
     if method == "oracle":
         return _oracle(model, env_id, prefs, low, high, oracle_grid_size, oracle_episodes, seed, rollout_kwargs)

@@ -27,6 +27,9 @@ from sb3_prmorl.rollout import EpisodeBatch, run_episodes
 #: Seed streams, so that evaluation and weight adaptation never reuse each other's episode seeds.
 EVALUATION_STREAM = 0
 ADAPTATION_STREAM = 1
+#: The most episodes stepped together by default: each MuJoCo env holds about 1 MB, and the rollout engine keeps
+#: its envs between calls, so the oracle's 101 x 20 x 5 episodes go in several batches.
+MAX_BATCH_EPISODES = 2048
 
 
 class PreferencePolicy(Protocol):
@@ -96,6 +99,17 @@ def episode_seeds(seed: int, n_rows: int, n_episodes: int, stream: int = EVALUAT
     return seeds
 
 
+def _conditioned_policy(
+    model: PreferencePolicy, preferences: np.ndarray, bc_weights: np.ndarray, deterministic: bool
+) -> Any:
+    """The batched policy of :func:`run_episodes`: episode ``i`` acts with ``preferences[i]``, ``bc_weights[i]``."""
+
+    def policy(observations: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return model.predict_batch(observations, preferences[idx], bc_weights[idx], deterministic=deterministic)
+
+    return policy
+
+
 def rollout_preferences(
     model: PreferencePolicy,
     env_id: str,
@@ -107,10 +121,12 @@ def rollout_preferences(
     env_kwargs: dict[str, Any] | None = None,
     backend: str = "auto",
     progress_bar: bool = False,
+    max_batch_episodes: int | None = MAX_BATCH_EPISODES,
 ) -> EpisodeBatch:
     """
     One episode per row, each acting with its own preference and behaviour-cloning weight, all rows in one
-    batched rollout with one ``model.predict_batch`` call per time step.
+    batched rollout with one ``model.predict_batch`` call per time step (or in consecutive batches of at most
+    ``max_batch_episodes`` rows, which bounds the memory of the envs).
 
     :param model: the preference-conditioned model
     :param env_id: the Gymnasium id
@@ -122,6 +138,7 @@ def rollout_preferences(
     :param env_kwargs: keyword arguments for the env
     :param backend: the rollout backend (see :func:`sb3_prmorl.rollout.run_episodes`)
     :param progress_bar: show a progress bar over time steps
+    :param max_batch_episodes: the most episodes stepped together; ``None``: all of them
     :return: the episodes' undiscounted vector returns (``(M, n_objectives)``, float64) and lengths
     """
     preferences = np.ascontiguousarray(preferences, dtype=np.float32)
@@ -132,26 +149,32 @@ def rollout_preferences(
             f"need one preference, bc weight and seed per episode, got {len(preferences)}, "
             f"{len(bc_weights)} and {len(seeds)}"
         )
-
-    def policy(observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        return model.predict_batch(observations, preferences[rows], bc_weights[rows], deterministic=deterministic)
-
-    batch = run_episodes(
-        env_id,
-        policy,
-        seeds.tolist(),
-        max_steps=max_steps,
-        env_kwargs=env_kwargs,
-        backend=backend,
-        progress_bar=progress_bar,
-    )
-    batch.returns = np.asarray(batch.returns, dtype=np.float64)
-    if batch.returns.shape != (len(seeds), model.n_objectives):
-        raise ValueError(
-            f"{env_id} gave returns of shape {batch.returns.shape}, but the model has {model.n_objectives} objectives "
-            f"and {len(seeds)} episodes were run"
+    if len(seeds) == 0:
+        raise ValueError("no episodes to run: need at least one preference")
+    if max_batch_episodes is not None and max_batch_episodes < 1:
+        raise ValueError(f"max_batch_episodes must be >= 1 or None, got {max_batch_episodes}")
+    chunk = len(seeds) if max_batch_episodes is None else max_batch_episodes
+    returns, lengths = [], []
+    for start in range(0, len(seeds), chunk):
+        rows = slice(start, start + chunk)
+        batch = run_episodes(
+            env_id,
+            _conditioned_policy(model, preferences[rows], bc_weights[rows], deterministic),
+            seeds[rows].tolist(),
+            max_steps=max_steps,
+            env_kwargs=env_kwargs,
+            backend=backend,
+            progress_bar=progress_bar,
         )
-    return batch
+        returns.append(np.asarray(batch.returns, dtype=np.float64))
+        lengths.append(np.asarray(batch.lengths))
+    result = EpisodeBatch(returns=np.concatenate(returns), lengths=np.concatenate(lengths), trajectories=None)
+    if result.returns.shape != (len(seeds), model.n_objectives):
+        raise ValueError(
+            f"{env_id} gave returns of shape {result.returns.shape}, but the model has {model.n_objectives} "
+            f"objectives and {len(seeds)} episodes were run"
+        )
+    return result
 
 
 def default_bc_weight(model: PreferencePolicy) -> float:

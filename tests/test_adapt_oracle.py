@@ -8,7 +8,7 @@ from tests._counting import count_rollouts
 from tests._toy_mo import TOY_ENV_ID, PeakedModel, peak_bc_weight
 
 
-def test_oracle_finds_the_peak_in_one_rollout(monkeypatch):
+def test_oracle_finds_the_peak_in_batched_rollouts(monkeypatch):
     sizes = count_rollouts(monkeypatch)
     prefs = np.array([[0.0, 1.0], [0.33, 0.67], [0.9, 0.1]])
     table = adapt_bc_weights(PeakedModel(), TOY_ENV_ID, prefs, method="oracle", oracle_episodes=2)
@@ -17,6 +17,12 @@ def test_oracle_finds_the_peak_in_one_rollout(monkeypatch):
     np.testing.assert_allclose(table.weights, nearest)
     assert sizes == [len(prefs) * 20 * 2]
     assert np.shape(table.metadata["utilities"]) == (3, 20)
+    # Bounded batches (for memory) give the same answer.
+    split = adapt_bc_weights(
+        PeakedModel(), TOY_ENV_ID, prefs, method="oracle", oracle_episodes=2, max_batch_episodes=50
+    )
+    assert sizes[1:] == [50, 50, 20]
+    np.testing.assert_array_equal(split.weights, table.weights)
 
 
 def test_fixed_runs_nothing(monkeypatch):
