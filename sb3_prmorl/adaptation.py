@@ -209,7 +209,8 @@ def adapt_bc_weights(
     tanh-squashed Gaussian mapped onto ``[w_bc_min, 1]``. We follow the paper. Like their code we use Adam
     with learning rate 0.01 and 20 updates per iteration (one update per iteration would move ``mu`` by at most
     ``3 * 0.01``), clip ``sigma`` (their log-std clip is [-3, 0] in the pre-tanh space; here ``std_bounds`` in
-    ``w_bc`` units) and start at the middle of the range (their pre-tanh mean 0 is ``w_bc = 0.6``). We divide
+    ``w_bc`` units). They start at the middle of the range (pre-tanh mean 0, ``w_bc = 0.6``); we start at the
+    model's default weight (:func:`~sb3_prmorl.evaluation.default_bc_weight`; PRMORL's is 0.5). We divide
     the advantage by its standard deviation (they do not) so the surrogate has unit scale whatever the size of
     the returns; Adam is nearly scale-invariant, so this changes little beyond robustness. We clip the ratio
     (they do not): unclipped, 20 steps on 10 draws chase the luckiest draw and overshoot; on the toy task of
