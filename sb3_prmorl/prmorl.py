@@ -12,6 +12,7 @@ from torch.nn.utils import clip_grad_norm_
 
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.evaluation import resolve_bc_weights
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.preferences import augment_preferences
@@ -270,20 +271,9 @@ class PRMORL(OfflineMOAlgorithm):
         :param preferences: simplex rows, shape ``(batch, n_objectives)``
         :param bc_weight: a float, one per row, or ``None``
         :return: shape ``(batch,)``
+        :raises ValueError: for a wrong shape or a weight outside [0, 1]
         """
-        n = len(preferences)
-        if bc_weight is None:
-            if self.bc_weights is not None:
-                return np.asarray(self.bc_weights.lookup(preferences), dtype=np.float64)
-            return np.full(n, self.default_bc_weight)
-        weights = np.asarray(bc_weight, dtype=np.float64).reshape(-1)
-        if weights.size == 1:
-            weights = np.full(n, weights[0])
-        if weights.shape != (n,):
-            raise ValueError(f"bc_weight must be a float or one value per row ({n}), got shape {np.shape(bc_weight)}")
-        if not np.all(np.isfinite(weights)) or np.any((weights < 0) | (weights > 1)):
-            raise ValueError(f"bc_weight must lie in [0, 1], got {weights[~((weights >= 0) & (weights <= 1))][:3]}")
-        return weights
+        return resolve_bc_weights(self, preferences, bc_weight)
 
     def predict(  # type: ignore[override]
         self,

@@ -41,7 +41,7 @@ def test_bad_observations_and_weights_raise(model):
         model.predict(np.zeros(3), [0.5, 0.5])
     with pytest.raises(ValueError, match="3 preferences for 2 observations"):
         model.predict(np.zeros((2, 2)), np.full((3, 2), 0.5))
-    with pytest.raises(ValueError, match="bc_weight"):
+    with pytest.raises(ValueError, match=r"bc weights must lie in \[0, 1\]"):
         model.predict(np.zeros(2), [0.5, 0.5], bc_weight=1.5)
 
 
