@@ -3,7 +3,9 @@ Env steps per second of the two rollout backends at evaluation size (101 prefere
 
 Both backends run the same seeded episodes with a cheap deterministic policy (a fixed linear map through
 tanh, small enough that HalfCheetah does not flip over); the time includes resets and the policy calls,
-not env creation (the envs are cached after a warm-up run). Reports the median of ``--repeats`` runs.
+not env creation (the envs are cached after a warm-up run). The backends take turns run by run, so that a
+machine shared with other jobs slows both alike; reports the median of ``--repeats`` runs and the load
+average seen.
 
 Usage::
 
@@ -22,33 +24,42 @@ import numpy as np
 
 from sb3_prmorl.rollout import BatchedMOEnv, run_episodes
 
+BACKENDS = ("gymnasium", "mujoco")
 
-def measure(env_id: str, backend: str, n_envs: int, steps: int, repeats: int, nthread: int) -> dict:
-    """Median env steps per second of ``repeats`` runs of ``n_envs`` episodes of ``steps`` steps."""
+
+def measure(env_id: str, n_envs: int, steps: int, repeats: int, nthread: int) -> list[dict]:
+    """Median env steps per second of each backend over ``repeats`` alternating runs of ``n_envs`` episodes."""
     probe = BatchedMOEnv(env_id, 1)
+    probe.close()
     weights = np.random.default_rng(0).normal(scale=0.02, size=(probe.obs_dim, probe.act_dim)).astype(np.float32)
 
     def policy(obs: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return np.tanh(obs @ weights)
 
     seeds = np.arange(n_envs)
-    run_episodes(env_id, policy, seeds, max_steps=2, backend=backend, nthread=nthread)  # creates the envs
-    rates, lengths = [], None
+    rates: dict[str, list[float]] = {backend: [] for backend in BACKENDS}
+    lengths: dict[str, float] = {}
+    for backend in BACKENDS:
+        run_episodes(env_id, policy, seeds, max_steps=2, backend=backend, nthread=nthread)  # creates the envs
     for _ in range(repeats):
-        start = time.perf_counter()
-        batch = run_episodes(env_id, policy, seeds, max_steps=steps, backend=backend, nthread=nthread)
-        rates.append(batch.lengths.sum() / (time.perf_counter() - start))
-        lengths = batch.lengths
-    return {
-        "env_id": env_id,
-        "backend": backend,
-        "n_envs": n_envs,
-        "max_steps": steps,
-        "nthread": nthread,
-        "mean_length": float(np.mean(lengths)),
-        "steps_per_second_median": float(np.median(rates)),
-        "steps_per_second_all": [float(r) for r in rates],
-    }
+        for backend in BACKENDS:
+            start = time.perf_counter()
+            batch = run_episodes(env_id, policy, seeds, max_steps=steps, backend=backend, nthread=nthread)
+            rates[backend].append(float(batch.lengths.sum() / (time.perf_counter() - start)))
+            lengths[backend] = float(batch.lengths.mean())
+    return [
+        {
+            "env_id": env_id,
+            "backend": backend,
+            "n_envs": n_envs,
+            "max_steps": steps,
+            "nthread": nthread,
+            "mean_length": lengths[backend],
+            "steps_per_second_median": float(np.median(rates[backend])),
+            "steps_per_second_all": rates[backend],
+        }
+        for backend in BACKENDS
+    ]
 
 
 def main() -> None:
@@ -61,18 +72,21 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON here")
     args = parser.parse_args()
     results = []
+    load_before = os.getloadavg()[0]
     for env_id in args.env_ids:
-        for backend in ("gymnasium", "mujoco"):
-            result = measure(env_id, backend, args.envs, args.steps, args.repeats, args.nthread)
+        for result in measure(env_id, args.envs, args.steps, args.repeats, args.nthread):
             results.append(result)
             print(
-                f"{env_id:18s} {backend:9s} {result['steps_per_second_median']:9.0f} env steps/s "
+                f"{env_id:18s} {result['backend']:9s} {result['steps_per_second_median']:9.0f} env steps/s "
                 f"(median of {args.repeats}; {args.envs} envs x {args.steps} steps, mean length "
                 f"{result['mean_length']:.0f}, nthread {args.nthread})"
             )
+    load = {"before": load_before, "after": os.getloadavg()[0]}
+    print(f"1-minute load average {load['before']:.1f} before, {load['after']:.1f} after ({os.cpu_count()} CPUs)")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"cpu_count": os.cpu_count(), "results": results}, indent=2))
+        summary = {"cpu_count": os.cpu_count(), "load_average": load, "results": results}
+        args.out.write_text(json.dumps(summary, indent=2))
 
 
 if __name__ == "__main__":
