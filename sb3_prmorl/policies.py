@@ -199,7 +199,7 @@ class PRMORLPolicy(BasePolicy):
     :param critic_arch: critic hidden widths (Mish)
     :param actor_kwargs: keyword arguments of the actor class
     :param optimizer_class: optimiser of actor and critic
-    :param optimizer_kwargs: its keyword arguments
+    :param optimizer_kwargs: its keyword arguments (``None``: ``{"fused": True}`` for Adam)
     """
 
     actor_class: ClassVar[type[nn.Module]]
@@ -222,6 +222,9 @@ class PRMORLPolicy(BasePolicy):
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
     ) -> None:
+        if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
+            # One fused kernel per parameter instead of a dozen element-wise ops: the update's second-largest cost.
+            optimizer_kwargs = {"fused": True}
         super().__init__(
             observation_space,
             action_space,
