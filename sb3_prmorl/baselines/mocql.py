@@ -261,4 +261,4 @@ class MOCQL(PreferenceConditionedBaseline):
 
     def temperature(self) -> float:
         """The current entropy temperature."""
-        return float(self.log_ent_coef.exp()) if self.log_ent_coef is not None else float(self.ent_coef_tensor)
+        return float(self.log_ent_coef.detach().exp()) if self.log_ent_coef is not None else float(self.ent_coef_tensor)
