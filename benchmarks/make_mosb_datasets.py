@@ -1,0 +1,50 @@
+"""
+Collect MOSB-style single-preference datasets (SAC on the scalar reward) in the D4RL layout, then read each
+back as a two-objective dataset and print its summary.
+
+The defaults follow D4RL's sizes loosely (a medium policy after 200k SAC steps, 1M transitions per rolled-out
+policy); on a 2-core CPU that is hours per env, so small budgets are for smoke runs only.
+
+Usage::
+
+    python benchmarks/make_mosb_datasets.py --env MOSB-HalfCheetah-v5 --kinds medium medium-replay \\
+        [--train-timesteps 200000] [--n-steps 1000000] [--expert-timesteps 1000000] [--out benchmarks/cache]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from sb3_prmorl.data.d4rl import load_d4rl
+from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--env", default="MOSB-HalfCheetah-v5")
+    parser.add_argument("--kinds", nargs="+", default=list(MOSB_KINDS), choices=MOSB_KINDS)
+    parser.add_argument("--train-timesteps", type=int, default=200_000)
+    parser.add_argument("--n-steps", type=int, default=1_000_000)
+    parser.add_argument("--expert-timesteps", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/cache"))
+    args = parser.parse_args()
+    for kind in args.kinds:
+        path = collect_mosb(
+            args.env,
+            kind,
+            args.out / f"{args.env}_{kind}.hdf5",
+            train_timesteps=args.train_timesteps,
+            n_steps=args.n_steps,
+            expert_timesteps=args.expert_timesteps,
+            seed=args.seed,
+        )
+        summary = load_d4rl(path).summary()
+        summary.pop("metadata")
+        print(path, json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
