@@ -39,7 +39,6 @@ __all__ = [
     "D4RL_KEYS",
     "ENV_DT",
     "env_dt",
-    "is_d4rl_hdf5",
     "load_d4rl",
     "mosb_objectives",
     "save_d4rl",
@@ -110,15 +109,6 @@ def x_velocity_from_qpos(
     last = np.cumsum(trajectory_lengths) - 1
     velocity[last] = np.asarray(qvel, dtype=np.float64)[last, 0]
     return velocity, len(last)
-
-
-def is_d4rl_hdf5(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is an HDF5 file with the flat arrays of :data:`D4RL_KEYS` at its root."""
-    try:
-        with h5py.File(path, "r") as file:
-            return all(key in file for key in D4RL_KEYS)
-    except OSError:
-        return False
 
 
 def load_d4rl(

@@ -37,7 +37,6 @@ __all__ = [
     "FORMAT_VERSION",
     "attr_text",
     "compression_options",
-    "is_own_hdf5",
     "load_hdf5",
     "metadata_to_json",
     "open_hdf5",
@@ -103,15 +102,6 @@ def save_dataset(
         for key, array in arrays.items():
             file.create_dataset(key, data=array, **(options if array.size > 1 else {}))
     return Path(path)
-
-
-def is_own_hdf5(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is an HDF5 file in this project's format (by its ``format`` attribute)."""
-    try:
-        with h5py.File(path, "r") as file:
-            return attr_text(file.attrs.get("format", "")) == FORMAT_NAME
-    except OSError:
-        return False
 
 
 def load_hdf5(path: str | os.PathLike[str], n_objectives: int | None = None) -> MODataset:
