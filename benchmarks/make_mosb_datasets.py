@@ -1,6 +1,6 @@
 """
-Collect MOSB-style single-preference datasets (SAC on the scalar reward) in the D4RL layout, then read each
-back as a two-objective dataset and print its summary.
+Collect MOSB-style single-preference datasets (one SAC agent on the scalar reward) in the D4RL layout,
+then read each back as a two-objective dataset and print its summary.
 
 The defaults follow D4RL's sizes loosely (a medium policy after 200k SAC steps, 1M transitions per rolled-out
 policy); on a 2-core CPU that is hours per env, so small budgets are for smoke runs only.
@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 
 from sb3_prmorl.data.d4rl import load_d4rl
-from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb
+from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb_datasets
 
 
 def main() -> None:
@@ -31,16 +31,16 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/cache"))
     args = parser.parse_args()
-    for kind in args.kinds:
-        path = collect_mosb(
-            args.env,
-            kind,
-            args.out / f"{args.env}_{kind}.hdf5",
-            train_timesteps=args.train_timesteps,
-            n_steps=args.n_steps,
-            expert_timesteps=args.expert_timesteps,
-            seed=args.seed,
-        )
+    paths = collect_mosb_datasets(
+        args.env,
+        args.out,
+        tuple(args.kinds),
+        train_timesteps=args.train_timesteps,
+        n_steps=args.n_steps,
+        expert_timesteps=args.expert_timesteps,
+        seed=args.seed,
+    )
+    for path in paths.values():
         summary = load_d4rl(path).summary()
         summary.pop("metadata")
         print(path, json.dumps(summary))

@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 
 from sb3_prmorl.data.d4rl import D4RL_KEYS, load_d4rl
-from sb3_prmorl.data.mosb import collect_mosb
+from sb3_prmorl.data.mosb import collect_mosb, collect_mosb_datasets
 
 TINY_SAC = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [32, 32]}}
 
@@ -27,21 +27,19 @@ def _check(path, env_id, n_rows):
     return dataset
 
 
-def test_medium_expert_is_medium_then_expert_rollouts(tmp_path):
-    kind = "medium-expert"
-    path = collect_mosb(
-        "MOSB-HalfCheetah-v5",
-        kind,
-        tmp_path / "d.hdf5",
-        train_timesteps=150,
-        n_steps=120,
-        expert_timesteps=200,
-        sac_kwargs=TINY_SAC,
+def test_all_kinds_from_one_agent(tmp_path):
+    paths = collect_mosb_datasets(
+        "MOSB-HalfCheetah-v5", tmp_path, train_timesteps=150, n_steps=120, expert_timesteps=200, sac_kwargs=TINY_SAC
     )
-    dataset = _check(path, "MOSB-HalfCheetah-v5", 240)
+    assert sorted(paths) == ["medium", "medium-expert", "medium-replay"]
+    medium = _check(paths["medium"], "MOSB-HalfCheetah-v5", 120)
+    replay = _check(paths["medium-replay"], "MOSB-HalfCheetah-v5", 150)
+    mixed = _check(paths["medium-expert"], "MOSB-HalfCheetah-v5", 240)
     # The 1000-step episodes are cut by the collection: one medium and one expert trajectory.
-    assert dataset.trajectory_lengths.tolist() == [120, 120]
-    assert dataset.metadata["file_metadata"]["kind"] == kind
+    assert mixed.trajectory_lengths.tolist() == [120, 120]
+    np.testing.assert_array_equal(mixed.observations[:120], medium.observations)
+    assert not np.array_equal(mixed.actions[120:], medium.actions)
+    assert replay.metadata["file_metadata"]["kind"] == "medium-replay"
 
 
 def test_medium_replay_is_the_training_buffer(tmp_path):

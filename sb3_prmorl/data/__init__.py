@@ -7,7 +7,7 @@ from sb3_prmorl.data.dataset import DatasetError, MODataset
 from sb3_prmorl.data.hdf5 import load_hdf5, save_dataset
 from sb3_prmorl.data.loading import EMBEDDED_DATASET_NAME, detect_format, embedded_dataset_path, load_dataset
 from sb3_prmorl.data.minari import load_minari, save_minari
-from sb3_prmorl.data.mosb import collect_mosb
+from sb3_prmorl.data.mosb import collect_mosb, collect_mosb_datasets
 from sb3_prmorl.data.pgmorl import PGMORLPolicySet, load_pgmorl_policies
 from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_pickle
 
@@ -19,6 +19,7 @@ __all__ = [
     "UnsafePickleError",
     "collect_d4morl",
     "collect_mosb",
+    "collect_mosb_datasets",
     "detect_format",
     "embedded_dataset_path",
     "load_d4morl",

@@ -2,7 +2,8 @@
 
 D4RL's MuJoCo datasets come from one SAC agent per env: ``medium`` is a partly trained policy's rollouts,
 ``medium-replay`` is the replay buffer that agent filled until it reached medium performance, and
-``medium-expert`` is medium rollouts concatenated with an expert's. :func:`collect_mosb` repeats this with
+``medium-expert`` is medium rollouts concatenated with an expert's. :func:`collect_mosb` (one kind) and
+:func:`collect_mosb_datasets` (several kinds from one agent) repeat this with
 Stable-Baselines3's SAC on a ``MOSB-*-v5`` env (trained on ``info["scalar_reward"]``, the v5 env's own
 reward) and writes ``observations``, ``actions``, the scalar ``rewards``, ``terminals``, ``timeouts``,
 ``infos/qpos``, ``infos/qvel``, ``next_observations`` and ``infos/next_qpos``, so that
@@ -25,7 +26,7 @@ from sb3_prmorl.data.d4rl import save_d4rl
 from sb3_prmorl.envs import make_env
 from sb3_prmorl.version import __version__
 
-__all__ = ["MOSB_KINDS", "ScalarRewardRecorder", "collect_mosb"]
+__all__ = ["MOSB_KINDS", "ScalarRewardRecorder", "collect_mosb", "collect_mosb_datasets"]
 
 #: The dataset kinds :func:`collect_mosb` makes.
 MOSB_KINDS = ("medium", "medium-replay", "medium-expert")
@@ -133,55 +134,120 @@ def collect_mosb(
     :param progress_bar: show SAC's progress bar
     :return: the path written
     """
+    written = _collect(
+        env_id,
+        {kind: Path(path)},
+        train_timesteps,
+        n_steps,
+        expert_timesteps,
+        seed,
+        sac_kwargs,
+        env_kwargs,
+        progress_bar,
+    )
+    return written[kind]
+
+
+def collect_mosb_datasets(
+    env_id: str,
+    folder: str | os.PathLike[str],
+    kinds: tuple[str, ...] = MOSB_KINDS,
+    train_timesteps: int = 200_000,
+    n_steps: int = 1_000_000,
+    expert_timesteps: int | None = None,
+    seed: int = 0,
+    sac_kwargs: dict[str, Any] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Path]:
+    """
+    Several kinds from one SAC agent, as D4RL made them: the medium-replay buffer is the one that led to the
+    medium policy, and medium-expert reuses the medium rollouts. Files are ``<folder>/<env_id>_<kind>.hdf5``.
+
+    :param env_id: e.g. ``"MOSB-HalfCheetah-v5"``
+    :param folder: where to write the files
+    :param kinds: any of :data:`MOSB_KINDS`
+    :param train_timesteps: see :func:`collect_mosb`
+    :param n_steps: see :func:`collect_mosb`
+    :param expert_timesteps: see :func:`collect_mosb`
+    :param seed: see :func:`collect_mosb`
+    :param sac_kwargs: see :func:`collect_mosb`
+    :param env_kwargs: see :func:`collect_mosb`
+    :param progress_bar: see :func:`collect_mosb`
+    :return: the path written for each kind
+    """
+    paths = {kind: Path(folder) / f"{env_id}_{kind}.hdf5" for kind in kinds}
+    return _collect(
+        env_id, paths, train_timesteps, n_steps, expert_timesteps, seed, sac_kwargs, env_kwargs, progress_bar
+    )
+
+
+def _collect(
+    env_id: str,
+    paths: dict[str, Path],
+    train_timesteps: int,
+    n_steps: int,
+    expert_timesteps: int | None,
+    seed: int,
+    sac_kwargs: dict[str, Any] | None,
+    env_kwargs: dict[str, Any] | None,
+    progress_bar: bool,
+) -> dict[str, Path]:
     from stable_baselines3 import SAC
 
-    if kind not in MOSB_KINDS:
-        raise ValueError(f"kind must be one of {MOSB_KINDS}, got {kind!r}")
+    unknown = [kind for kind in paths if kind not in MOSB_KINDS]
+    if unknown or not paths:
+        raise ValueError(f"kinds must be among {MOSB_KINDS}, got {list(paths)}")
     env_kwargs = dict(env_kwargs or {})
     expert_timesteps = expert_timesteps if expert_timesteps is not None else 5 * train_timesteps
-    if kind == "medium-expert" and expert_timesteps <= train_timesteps:
+    if "medium-expert" in paths and expert_timesteps <= train_timesteps:
         raise ValueError(f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({train_timesteps})")
     started = time.time()
     training = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     training.reset(seed=seed)
     model = SAC("MlpPolicy", training, seed=seed, verbose=0, **(sac_kwargs or {}))
     model.learn(total_timesteps=train_timesteps, progress_bar=progress_bar)
-    if kind == "medium-replay":
-        arrays = training.take()
-    else:
-        arrays = _rollout(model, env_id, n_steps, seed + 1, env_kwargs)
-        if kind == "medium-expert":
-            training.recording = False  # the expert's training transitions are not part of the data
-            model.learn(total_timesteps=expert_timesteps - train_timesteps, reset_num_timesteps=False)
-            expert = _rollout(model, env_id, n_steps, seed + 2, env_kwargs)
-            arrays = {key: np.concatenate((arrays[key], expert[key])) for key in arrays}
+    data: dict[str, dict[str, np.ndarray]] = {}
+    if "medium-replay" in paths:
+        data["medium-replay"] = training.take()
+    if "medium" in paths or "medium-expert" in paths:
+        data["medium"] = _rollout(model, env_id, n_steps, seed + 1, env_kwargs)
+    if "medium-expert" in paths:
+        training.recording = False  # the expert's training transitions are not part of the data
+        model.learn(total_timesteps=expert_timesteps - train_timesteps, reset_num_timesteps=False)
+        expert = _rollout(model, env_id, n_steps, seed + 2, env_kwargs)
+        data["medium-expert"] = {key: np.concatenate((data["medium"][key], expert[key])) for key in expert}
     training.close()
-    metadata = {
-        "collector": "sb3_prmorl.data.mosb.collect_mosb",
-        "env_id": env_id,
-        "kind": kind,
-        "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
-        "train_timesteps": train_timesteps,
-        "expert_timesteps": expert_timesteps if kind == "medium-expert" else None,
-        "n_steps": n_steps,
-        "seed": seed,
-        "sac_kwargs": {key: repr(value) for key, value in (sac_kwargs or {}).items()},
-        "collection_seconds": round(time.time() - started, 2),
-        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
-        "library_version": __version__,
-    }
-    return save_d4rl(
-        path,
-        observations=arrays["observations"],
-        actions=arrays["actions"],
-        rewards=arrays["rewards"],
-        terminals=arrays["terminals"],
-        timeouts=arrays["timeouts"],
-        qpos=arrays["qpos"],
-        qvel=arrays["qvel"],
-        next_observations=arrays["next_observations"],
-        next_qpos=arrays["next_qpos"],
-        env_id=env_id,
-        metadata=metadata,
-        extra={"infos/objectives": arrays["objectives"]},
-    )
+    written = {}
+    for kind, path in paths.items():
+        arrays = data[kind]
+        metadata = {
+            "collector": "sb3_prmorl.data.mosb",
+            "env_id": env_id,
+            "kind": kind,
+            "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
+            "train_timesteps": train_timesteps,
+            "expert_timesteps": expert_timesteps if kind == "medium-expert" else None,
+            "n_steps": n_steps,
+            "seed": seed,
+            "sac_kwargs": {key: repr(value) for key, value in (sac_kwargs or {}).items()},
+            "collection_seconds": round(time.time() - started, 2),
+            "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+            "library_version": __version__,
+        }
+        written[kind] = save_d4rl(
+            path,
+            observations=arrays["observations"],
+            actions=arrays["actions"],
+            rewards=arrays["rewards"],
+            terminals=arrays["terminals"],
+            timeouts=arrays["timeouts"],
+            qpos=arrays["qpos"],
+            qvel=arrays["qvel"],
+            next_observations=arrays["next_observations"],
+            next_qpos=arrays["next_qpos"],
+            env_id=env_id,
+            metadata=metadata,
+            extra={"infos/objectives": arrays["objectives"]},
+        )
+    return written
