@@ -34,6 +34,7 @@ import numpy as np
 from sb3_prmorl._io import atomic_path
 from sb3_prmorl.data.dataset import DatasetError, MODataset
 from sb3_prmorl.data.hdf5 import attr_text, compression_options, metadata_to_json, open_hdf5
+from sb3_prmorl.envs.mujoco_mo import mosb_objectives
 
 __all__ = [
     "D4RL_KEYS",
@@ -64,23 +65,6 @@ def env_dt(env_id: str) -> float:
         if body in name:
             return dt
     raise ValueError(f"cannot tell the step length dt of env {env_id!r}; pass dt explicitly")
-
-
-def mosb_objectives(
-    x_velocity: np.ndarray, actions: np.ndarray, speed_offset: float = 1.0, energy_offset: float = 5.0
-) -> np.ndarray:
-    """
-    The MOSB vector reward ``[vx + speed_offset, energy_offset - sum(a ** 2)]``.
-
-    :param x_velocity: forward velocity per step, shape ``(N,)``
-    :param actions: actions, shape ``(N, act_dim)``
-    :param speed_offset: added to the velocity
-    :param energy_offset: from which the squared action norm is subtracted
-    :return: shape ``(N, 2)``, float64
-    """
-    x_velocity = np.asarray(x_velocity, dtype=np.float64).reshape(-1)
-    energy = energy_offset - np.sum(np.square(np.asarray(actions, dtype=np.float64)), axis=1)
-    return np.stack((x_velocity + speed_offset, energy), axis=1)
 
 
 def x_velocity_from_qpos(

@@ -169,6 +169,23 @@ class MOMujocoMixin:
         return observation, rewards, terminated, truncated, info
 
 
+def mosb_objectives(
+    x_velocity: np.ndarray, actions: np.ndarray, speed_offset: float = 1.0, energy_offset: float = 5.0
+) -> np.ndarray:
+    """
+    The MOSB vector reward ``[vx + speed_offset, energy_offset - sum(a ** 2)]``.
+
+    :param x_velocity: forward velocity per step, shape ``(N,)``
+    :param actions: actions, shape ``(N, act_dim)``
+    :param speed_offset: added to the velocity
+    :param energy_offset: from which the squared action norm is subtracted
+    :return: shape ``(N, 2)``, float64
+    """
+    x_velocity = np.asarray(x_velocity, dtype=np.float64).reshape(-1)
+    energy = energy_offset - _energy(np.asarray(actions, dtype=np.float64))
+    return np.stack((x_velocity + speed_offset, energy), axis=1)
+
+
 def _energy(actions: np.ndarray) -> np.ndarray:
     """``sum(a ** 2)`` per row."""
     return np.sum(np.square(actions), axis=1)
@@ -370,8 +387,7 @@ class _MOSBMixin(MOMujocoMixin):
     def batch_objectives(
         self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
     ) -> np.ndarray:
-        actions = self.clip_actions(actions)
-        return np.stack((x_velocity + 1.0, 5.0 - _energy(actions)), axis=1).astype(np.float32)
+        return mosb_objectives(x_velocity, self.clip_actions(actions)).astype(np.float32)
 
 
 class MOSBHalfCheetahEnv(_MOSBMixin, HalfCheetahEnv):
