@@ -3,13 +3,22 @@
 Importing the package registers the vector-reward MuJoCo env ids (``MO-HalfCheetah-v2``, ...) with Gymnasium.
 """
 
-from sb3_prmorl import envs  # noqa: F401  (registers the env ids)
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
-from sb3_prmorl.data import DatasetError, MODataset
-from sb3_prmorl.data.loading import load_dataset
+from sb3_prmorl.data import (
+    DatasetError,
+    MODataset,
+    collect_d4morl,
+    collect_mosb,
+    embedded_dataset_path,
+    load_dataset,
+    save_dataset,
+)
+from sb3_prmorl.envs import make_env, register_envs
 from sb3_prmorl.evaluation import ParetoFrontCallback, ParetoFrontResult, evaluate_pareto_front
+from sb3_prmorl.metrics import expected_utility, hypervolume, non_dominated, pareto_front, sparsity
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy
 from sb3_prmorl.prmorl import PRMORL
+from sb3_prmorl.rollout import EpisodeBatch, run_episodes
 from sb3_prmorl.version import __version__
 
 __all__ = [
@@ -18,12 +27,25 @@ __all__ = [
     "CVAEPolicy",
     "DatasetError",
     "DiffusionPolicy",
+    "EpisodeBatch",
     "MODataset",
     "MSEPolicy",
     "ParetoFrontCallback",
     "ParetoFrontResult",
     "__version__",
     "adapt_bc_weights",
+    "collect_d4morl",
+    "collect_mosb",
+    "embedded_dataset_path",
     "evaluate_pareto_front",
+    "expected_utility",
+    "hypervolume",
     "load_dataset",
+    "make_env",
+    "non_dominated",
+    "pareto_front",
+    "register_envs",
+    "run_episodes",
+    "save_dataset",
+    "sparsity",
 ]
