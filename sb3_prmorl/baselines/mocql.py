@@ -34,7 +34,12 @@ class MOCQL(PreferenceConditionedBaseline):
     sampling density ``rho`` (CQL's importance-sampled logsumexp). The paper writes the penalty with the
     policy's expected value in place of the logsumexp; we follow CQL and SPEC. Actor (every step):
     ``mean[temperature * log pi(a|s, w) - min_i w . Q_i(s, a, w)]``, ``a ~ pi``. Temperature: SAC's automatic
-    tuning towards the entropy ``target_entropy`` (``ent_coef="auto"``) or a fixed value.
+    tuning towards the entropy ``target_entropy`` (``ent_coef="auto"``) or a fixed value. One learning rate serves
+    actor, critic and temperature (CQL's reference code gives the actor a smaller one; pass a schedule to change).
+
+    Cost: the penalty evaluates the critic on ``3 * n_sampled_actions`` actions per transition, so a gradient step
+    costs about 30 PRMORL critic steps at the default ``n_sampled_actions = 10`` (measured on one thread of a
+    busy 2-core CPU at HalfCheetah sizes: 1.3 steps/s against PRMORL-MSE's 20).
 
     ``learn(total_timesteps)`` counts gradient steps; it never steps an environment.
 
@@ -145,6 +150,8 @@ class MOCQL(PreferenceConditionedBaseline):
             self.log_ent_coef = th.full((1,), math.log(initial), device=self.device).requires_grad_(True)
             self.ent_coef_optimizer = th.optim.Adam([self.log_ent_coef], lr=self.lr_schedule(1))
         else:
+            if float(self.ent_coef) < 0:
+                raise ValueError(f"ent_coef must be 'auto', 'auto_<value>' or a float >= 0, got {self.ent_coef}")
             self.ent_coef_tensor = th.tensor(float(self.ent_coef), device=self.device)
 
     def _create_aliases(self) -> None:

@@ -66,7 +66,8 @@ class MORvS(BCP):
     ``g = target_return_scale * g_target(w)`` at every step: **a deviation**, because the rollout protocol gives
     the policy observations only, no rewards, so the target cannot be updated from feedback. When rewards track
     the target the two coincide. ``target_return_scale > 1`` asks for more than the data's average (for
-    objectives that are positive).
+    objectives that are positive). PEDA's multi-objective variant feeds ``w * g`` (elementwise); with ``w`` an
+    input as well, the plain ``g`` carries the same information.
 
     :param policy: ``"MlpPolicy"`` or a :class:`~sb3_prmorl.baselines.policies.MORvSPolicy` subclass
     :param env: optional environment with a vector ``reward_space``; it checks the dataset's spaces and is the
