@@ -1,0 +1,755 @@
+"""
+D4MORL-style benchmark: PRMORL (Diffusion, CVAE, MSE) and the baselines (BC(P), MO-CQL, MORvS(P)) on datasets
+regenerated from the PGMORL policies, evaluated with the paper's protocol, as the paper's Table 1.
+
+Datasets: ``MO-HalfCheetah-v2`` and ``MO-Swimmer-v2``, amateur and expert, PEDA's uniform preferences. Each is
+the first ``--n-trajectories`` trajectories of a cached collection in ``--cache`` (the files that
+``benchmarks/d4morl_datasets.py`` writes, ``<env>_<n>_<quality>_uniform.h5``); a missing file is collected with
+:func:`sb3_prmorl.data.collect_d4morl` and cached.
+
+Protocol (Section 5): 101 preferences, 5 episodes each from random resets, hypervolume against the origin,
+sparsity and expected utility. PRMORL is evaluated twice: with the fixed ``w_bc = default_bc_weight`` and after
+Regularization Weight Adaptation (``model.adapt_weight``, N = 3 iterations of K = 10 trajectories).
+
+A cell is one (dataset, method, seed) at one budget. Each finished cell leaves one ``ParetoFrontResult`` JSON per
+variant in ``<out>/cells/`` (its ``metadata`` holds the machine, budget, timings and the command) and a plot in
+``<out>/plots/``; finished cells are never recomputed, so an interrupted run loses at most the cell in progress.
+The table (``--table``) is rebuilt from the cell files after every cell. ``--ray ADDRESS`` runs the cells as Ray
+tasks (the ``sb3-prmorl[ray]`` extra) instead of one after the other in this process.
+
+Usage::
+
+    nice python benchmarks/d4morl_benchmark.py --pgmorl /work/shared/pgmorl            # the default budget
+    python benchmarks/d4morl_benchmark.py --pgmorl /work/shared/pgmorl --steps 1000000 --seeds 0 1 2 \\
+        --n-trajectories 2000                                                         # towards the paper's
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from sb3_prmorl import PRMORL
+from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.baselines import BCP, MOCQL, MORvS
+from sb3_prmorl.cli import behaviour_row
+from sb3_prmorl.data import MODataset, collect_d4morl, load_dataset, save_dataset
+from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
+from sb3_prmorl.version import __version__
+
+#: The classes a cell can train, by the name a :class:`CellSpec` carries (names travel to Ray workers).
+MODEL_CLASSES: dict[str, type] = {"PRMORL": PRMORL, "BCP": BCP, "MOCQL": MOCQL, "MORvS": MORvS}
+
+#: Method name -> (label in the table, model class name, policy).
+METHODS: dict[str, tuple[str, str, str]] = {
+    "bcp": ("BC(P)", "BCP", "MlpPolicy"),
+    "mocql": ("MO-CQL", "MOCQL", "MlpPolicy"),
+    "morvs": ("MORvS(P)", "MORvS", "MlpPolicy"),
+    "diffusion": ("Diffusion", "PRMORL", "DiffusionPolicy"),
+    "cvae": ("CVAE", "PRMORL", "CVAEPolicy"),
+    "mse": ("MSE", "PRMORL", "MSEPolicy"),
+}
+
+#: The D4MORL-style datasets: name -> (env id, PGMORL folder, quality).
+DATASETS: dict[str, tuple[str, str, str]] = {
+    "halfcheetah-amateur": ("MO-HalfCheetah-v2", "HalfCheetah-v2", "amateur"),
+    "halfcheetah-expert": ("MO-HalfCheetah-v2", "HalfCheetah-v2", "expert"),
+    "swimmer-amateur": ("MO-Swimmer-v2", "Swimmer-v2", "amateur"),
+    "swimmer-expert": ("MO-Swimmer-v2", "Swimmer-v2", "expert"),
+}
+
+#: SPEC's eta of the PRMORL regularisers on D4MORL.
+D4MORL_ETA = {"DiffusionPolicy": 100.0, "CVAEPolicy": 200.0, "MSEPolicy": 50.0}
+
+#: The paper's Table 1 (hypervolume, in the units of :data:`HV_UNITS`), columns as :data:`METHODS` plus "B".
+PAPER_HV: dict[str, dict[str, float]] = {
+    "halfcheetah-amateur": {"B": 5.68, "bcp": 5.42, "mocql": 5.59, "morvs": 5.74, "diffusion": 5.72, "cvae": 5.74,
+                            "mse": 5.75},
+    "halfcheetah-expert": {"B": 5.79, "bcp": 5.60, "mocql": 5.65, "morvs": 5.75, "diffusion": 5.76, "cvae": 5.75,
+                           "mse": 5.76},
+    "swimmer-amateur": {"B": 2.11, "bcp": 2.79, "mocql": 2.94, "morvs": 2.79, "diffusion": 3.11, "cvae": 3.14,
+                        "mse": 3.02},
+    "swimmer-expert": {"B": 3.25, "bcp": 3.18, "mocql": 2.26, "morvs": 3.22, "diffusion": 3.19, "cvae": 3.14,
+                       "mse": 3.15},
+}  # fmt: skip
+
+#: The default budget: chosen from measured cells so that the whole default run fits about an hour here.
+DEFAULT_STEPS = 1500
+DEFAULT_TRAJECTORIES = 1000
+#: Per-method step budgets that replace ``--steps``: MO-CQL's penalty scores 30 sampled actions per state and
+#: trained at 1.6 steps/s here (PRMORL MSE: 19, BC(P): 50).
+DEFAULT_METHOD_STEPS = {"mocql": 400}
+#: Diffusion acting samples this many actions per state (the paper 50): 505 states x 50 candidates x 5 denoising
+#: steps took 2.4 s per time step here, 20 minutes per front.
+DEFAULT_DIFFUSION_CANDIDATES = 5
+#: PRMORL methods adapted by default: Diffusion's adaptation (3,030 episodes) would take hours here.
+DEFAULT_ADAPT_METHODS = ("cvae", "mse")
+
+#: The unit the table writes each env's hypervolume in (the paper's).
+HV_UNITS = {"MO-HalfCheetah-v2": 1e6, "MO-Swimmer-v2": 1e4}
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """
+    Everything one cell needs besides its dataset: picklable, so it can travel to a Ray worker.
+
+    :param name: the cell's file stem (dataset, method, budget and seed)
+    :param dataset: the dataset's name in the table
+    :param method: the method's name (a key of the benchmark's methods)
+    :param model_class: a key of :data:`MODEL_CLASSES`
+    :param policy: the policy alias
+    :param model_kwargs: further constructor arguments (theta, eta, ...)
+    :param env_id: the env to evaluate in
+    :param steps: gradient steps
+    :param seed: seed of training, evaluation and adaptation
+    :param n_episodes: episodes per preference
+    :param adapt: run weight adaptation and evaluate again (PRMORL only)
+    :param adapt_iterations: N of Algorithm 2
+    :param adapt_trajectories: K of Algorithm 2
+    :param max_steps: cut evaluation episodes after this many steps (smoke tests); ``None``: the env's limit
+    :param metadata: written into every result of the cell (budget, command, machine ...)
+    """
+
+    name: str
+    dataset: str
+    method: str
+    model_class: str
+    policy: str
+    model_kwargs: dict[str, Any]
+    env_id: str
+    steps: int
+    seed: int
+    n_episodes: int = 5
+    adapt: bool = False
+    adapt_iterations: int = 3
+    adapt_trajectories: int = 10
+    max_steps: int | None = None
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def variants(self) -> tuple[str, ...]:
+        """The results the cell writes: PRMORL's ``fixed`` (and ``adapted``) w_bc, one ``front`` for a baseline."""
+        if self.model_class != "PRMORL":
+            return ("front",)
+        return ("fixed", "adapted") if self.adapt else ("fixed",)
+
+    def result_path(self, out: Path, variant: str) -> Path:
+        """The JSON file of one variant."""
+        return out / "cells" / f"{self.name}.{variant}.json"
+
+    def is_done(self, out: Path) -> bool:
+        """Whether every variant's file exists (the last one is written last)."""
+        return all(self.result_path(out, variant).is_file() for variant in self.variants)
+
+
+def code_version() -> dict[str, Any]:
+    """The git commit of the library run and whether ``sb3_prmorl/`` had uncommitted changes (others share it)."""
+    import subprocess
+
+    def git(*command: str) -> str:
+        try:
+            return subprocess.run(["git", *command], capture_output=True, text=True, timeout=30).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    return {"commit": git("rev-parse", "HEAD"), "library_changes": git("status", "--porcelain", "sb3_prmorl")}
+
+
+def machine_info() -> dict[str, Any]:
+    """The machine a cell ran on."""
+    return {
+        "node": platform.node(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "torch_threads": th.get_num_threads(),
+        "python": platform.python_version(),
+        "torch": th.__version__,
+        "sb3_prmorl": __version__,
+    }
+
+
+def run_cell(spec: CellSpec, dataset: MODataset) -> dict[str, dict[str, Any]]:
+    """
+    Train one method on one dataset and evaluate it; returns each variant's ``ParetoFrontResult.to_dict()``.
+
+    :param spec: the cell
+    :param dataset: its training data
+    """
+    started = time.perf_counter()
+    load_start = os.getloadavg()
+    model = MODEL_CLASSES[spec.model_class](
+        spec.policy, dataset=dataset, seed=spec.seed, device="cpu", **spec.model_kwargs
+    )
+    model.learn(spec.steps)
+    train_seconds = time.perf_counter() - started
+    timings: dict[str, float] = {"train_seconds": train_seconds, "train_steps_per_second": spec.steps / train_seconds}
+    evaluation = {"n_episodes": spec.n_episodes, "seed": spec.seed, "max_steps": spec.max_steps}
+
+    def evaluate() -> ParetoFrontResult:
+        begin = time.perf_counter()
+        result = evaluate_pareto_front(model, spec.env_id, **evaluation)
+        result.metadata["evaluation_seconds"] = time.perf_counter() - begin
+        return result
+
+    results = {spec.variants[0]: evaluate()}
+    if spec.adapt:
+        begin = time.perf_counter()
+        model.adapt_weight(
+            spec.env_id,
+            n_iterations=spec.adapt_iterations,
+            n_trajectories=spec.adapt_trajectories,
+            seed=spec.seed + 1,
+            max_steps=spec.max_steps,
+        )
+        timings["adaptation_seconds"] = time.perf_counter() - begin
+        results["adapted"] = evaluate()
+    timings["cell_seconds"] = time.perf_counter() - started
+    out = {}
+    for variant, result in results.items():
+        result.metadata.update(spec.metadata)
+        result.metadata.update(
+            cell=spec.name,
+            dataset=spec.dataset,
+            method=spec.method,
+            variant=variant,
+            policy=spec.policy,
+            model_kwargs=spec.model_kwargs,
+            steps=spec.steps,
+            seed=spec.seed,
+            timings=timings,
+            load_average_start=list(load_start),
+            load_average_end=list(os.getloadavg()),
+            machine=machine_info(),
+            finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        )
+        out[variant] = result.to_dict()
+    return out
+
+
+def store_cell(spec: CellSpec, results: dict[str, dict[str, Any]], out: Path, dataset: MODataset | None) -> None:
+    """Write a finished cell's plots, then its JSON files (the last variant last: it marks the cell done)."""
+    for variant in spec.variants:
+        result = ParetoFrontResult.from_dict(results[variant])
+        if dataset is not None:
+            try:
+                result.plot(out / "plots" / f"{spec.name}.{variant}.png", dataset=dataset)
+            except ImportError as error:  # matplotlib is an optional extra
+                print(f"no plot for {spec.name}: {error}", flush=True)
+    for variant in spec.variants:
+        write_text_atomic(spec.result_path(out, variant), json.dumps(results[variant], indent=1))
+
+
+def run_cells(
+    specs: Sequence[CellSpec],
+    datasets: dict[str, MODataset],
+    out: Path,
+    on_done: Callable[[], None],
+    ray_address: str | None = None,
+    ray_num_cpus: float = 1.0,
+) -> None:
+    """
+    Run every unfinished cell, in this process or as Ray tasks, storing each as it finishes.
+
+    :param specs: the cells
+    :param datasets: the training data by dataset name
+    :param out: the results folder
+    :param on_done: called after each stored cell (rebuilds the table)
+    :param ray_address: a Ray cluster address (``"auto"``, ``"ray://host:10001"``, ``"local"``); ``None``: in process
+    :param ray_num_cpus: CPUs a Ray task reserves
+    """
+    pending = [spec for spec in specs if not spec.is_done(out)]
+    print(f"{len(specs) - len(pending)} of {len(specs)} cells already done; {len(pending)} to run", flush=True)
+    if ray_address is None:
+        for index, spec in enumerate(pending):
+            print(f"[{index + 1}/{len(pending)}] {spec.name} ...", flush=True)
+            results = run_cell(spec, datasets[spec.dataset])
+            store_cell(spec, results, out, datasets[spec.dataset])
+            report_cell(spec, results)
+            on_done()
+        return
+    try:
+        import ray
+    except ImportError as error:
+        raise SystemExit("--ray needs Ray: pip install 'sb3-prmorl[ray]'") from error
+    ray.init(address=None if ray_address == "local" else ray_address)
+    remote = ray.remote(num_cpus=ray_num_cpus)(run_cell)
+    refs = {name: ray.put(datasets[name]) for name in {spec.dataset for spec in pending}}
+    running = {remote.remote(spec, refs[spec.dataset]): spec for spec in pending}
+    while running:
+        (ready,), _ = ray.wait(list(running), num_returns=1)
+        spec = running.pop(ready)
+        results = ray.get(ready)
+        store_cell(spec, results, out, datasets[spec.dataset])
+        report_cell(spec, results)
+        on_done()
+
+
+def report_cell(spec: CellSpec, results: dict[str, dict[str, Any]]) -> None:
+    """Print one line per variant of a finished cell."""
+    for variant, result in results.items():
+        timings = result["metadata"]["timings"]
+        print(
+            f"  {spec.name} {variant}: Hv {result['hypervolume']:.4g} Sp {result['sparsity']:.4g} "
+            f"EU {result['expected_utility']:.4g} | train {timings['train_seconds']:.0f} s "
+            f"({timings['train_steps_per_second']:.1f} steps/s), eval {result['metadata']['evaluation_seconds']:.0f} s"
+            + (f", adapt {timings['adaptation_seconds']:.0f} s" if "adaptation_seconds" in timings else ""),
+            flush=True,
+        )
+
+
+# --- data -----------------------------------------------------------------------------------------------------
+
+
+def cache_path(cache: Path, env_id: str, n_trajectories: int, quality: str) -> Path:
+    """The file name ``benchmarks/d4morl_datasets.py`` caches a collection under."""
+    return cache / f"{env_id}_{n_trajectories}_{quality}_uniform.h5"
+
+
+def load_d4morl_dataset(
+    env_id: str, folder: str, quality: str, n_trajectories: int, pgmorl: Path | None, cache: Path
+) -> MODataset:
+    """
+    The first ``n_trajectories`` trajectories of the smallest cached collection that holds that many; without
+    one, collect ``n_trajectories`` with the PGMORL policies (seed 0) and cache them.
+    """
+    cached = []
+    for path in cache.glob(f"{env_id}_*_{quality}_uniform.h5"):
+        size = path.name[len(env_id) + 1 :].split("_", 1)[0]
+        if size.isdigit() and int(size) >= n_trajectories:
+            cached.append((int(size), path))
+    if cached:
+        dataset = load_dataset(min(cached)[1])
+    else:
+        if pgmorl is None:
+            raise SystemExit(f"no cached {env_id} {quality} dataset in {cache}: pass --pgmorl to collect one")
+        print(f"collecting {n_trajectories} {env_id} {quality} trajectories ...", flush=True)
+        dataset = collect_d4morl(env_id, pgmorl / folder, n_trajectories, quality=quality)
+        save_dataset(dataset, cache_path(cache, env_id, n_trajectories, quality))
+    if dataset.n_trajectories > n_trajectories:
+        dataset = dataset.select_trajectories(np.arange(n_trajectories))
+    return dataset
+
+
+# --- the table ------------------------------------------------------------------------------------------------
+
+
+def load_results(out: Path, specs: Iterable[CellSpec]) -> dict[tuple[str, str, str], list[ParetoFrontResult]]:
+    """Finished results by (dataset, method, variant), one per seed."""
+    table: dict[tuple[str, str, str], list[ParetoFrontResult]] = {}
+    for spec in specs:
+        if spec.is_done(out):
+            for variant in spec.variants:
+                result = ParetoFrontResult.from_json(spec.result_path(out, variant))
+                table.setdefault((spec.dataset, spec.method, variant), []).append(result)
+    return table
+
+
+def format_value(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
+    """Mean (and standard deviation over seeds, when there are several) in ``unit``."""
+    if not values:
+        return "-"
+    scaled = np.asarray(values) / unit
+    text = f"{scaled.mean():.{digits}g}"
+    return text + (f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else "")
+
+
+def columns(methods: Sequence[str], labels: dict[str, str], adapt_methods: Iterable[str]) -> list[tuple[str, str, str]]:
+    """(method, variant, header) of each result column; PRMORL methods get a fixed (and an adapted) column."""
+    out = []
+    adapted = set(adapt_methods)
+    for method in methods:
+        if METHODS_PRMORL.get(method, False):
+            out.append((method, "fixed", f"{labels[method]} (w_bc fixed)"))
+            if method in adapted:
+                out.append((method, "adapted", f"{labels[method]} (adapted)"))
+        else:
+            out.append((method, "front", labels[method]))
+    return out
+
+
+#: Which methods are PRMORL (fixed and adapted columns).
+METHODS_PRMORL = {name: model_class == "PRMORL" for name, (_, model_class, _) in METHODS.items()}
+
+
+def metric_tables(
+    results: dict[tuple[str, str, str], list[ParetoFrontResult]],
+    dataset_rows: Sequence[tuple[str, str, MODataset, float]],
+    methods: Sequence[str],
+    labels: dict[str, str],
+    adapt_methods: Iterable[str] = (),
+    behaviour_label: str = "B",
+) -> list[str]:
+    """
+    Markdown tables of Hv, Sp and EU: one row per dataset, the behaviour front first.
+
+    :param results: from :func:`load_results`
+    :param dataset_rows: (name, row label, dataset, hypervolume unit) per dataset
+    :param methods: the method columns
+    :param labels: column label per method
+    :param adapt_methods: the PRMORL methods with an adapted column
+    :param behaviour_label: the behaviour column's name (B in Table 1, D in Table 2)
+    """
+    cols = columns(methods, labels, adapt_methods)
+    lines: list[str] = []
+    for metric, key in (("Hv", "hypervolume"), ("Sp", "sparsity"), ("EU", "expected_utility")):
+        lines += [f"### {metric}", ""]
+        lines.append("| dataset | " + " | ".join([behaviour_label, *(header for _, _, header in cols)]) + " |")
+        lines.append("| --- " * (len(cols) + 2) + "|")
+        for name, label, dataset, unit in dataset_rows:
+            _, hv, sp, _ = behaviour_row(dataset, np.zeros(dataset.n_objectives))
+            scale = unit if metric == "Hv" else 1.0
+            behaviour = {"Hv": format_value([hv], scale), "Sp": format_value([sp]), "EU": "-"}[metric]
+            cells = [
+                format_value([getattr(r, key) for r in results.get((name, method, variant), [])], scale)
+                for method, variant, _ in cols
+            ]
+            lines.append(f"| {label} | " + " | ".join([behaviour, *cells]) + " |")
+        lines.append("")
+    return lines
+
+
+def timing_table(results: dict[tuple[str, str, str], list[ParetoFrontResult]]) -> list[str]:
+    """Per cell: train steps/s, training, evaluation and adaptation seconds, load average, finish time."""
+    lines = [
+        "| cell | steps | train s | steps/s | eval s (per front) | adapt s | load avg (start) | finished (UTC) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    seen = set()
+    for (_, _, _), runs in sorted(results.items()):
+        for result in runs:
+            meta = result.metadata
+            if meta["cell"] in seen:
+                continue
+            seen.add(meta["cell"])
+            timings = meta["timings"]
+            adapt = timings.get("adaptation_seconds")
+            lines.append(
+                f"| {meta['cell']} | {meta['steps']} | {timings['train_seconds']:.0f} | "
+                f"{timings['train_steps_per_second']:.1f} | {meta['evaluation_seconds']:.0f} | "
+                f"{'-' if adapt is None else f'{adapt:.0f}'} | {meta['load_average_start'][0]:.1f} | "
+                f"{meta['finished_utc']} |"
+            )
+    return lines
+
+
+def table_document(
+    title: str,
+    budget: dict[str, Any],
+    specs: Sequence[CellSpec],
+    out: Path,
+    results: dict[tuple[str, str, str], list[ParetoFrontResult]],
+    dataset_rows: Sequence[tuple[str, str, MODataset, float]],
+    methods: Sequence[str],
+    about: Sequence[str],
+    after: Sequence[str],
+    behaviour_label: str = "B",
+) -> list[str]:
+    """
+    The markdown of a results table: title, budget, the cells' commands, machine, the Hv / Sp / EU tables,
+    ``after`` (comparisons with the paper), then every cell's timings and the missing cells.
+
+    :param title: the first line
+    :param budget: the budget dict of the cells
+    :param specs: every cell of the benchmark
+    :param out: the results folder
+    :param results: from :func:`load_results`
+    :param dataset_rows: see :func:`metric_tables`
+    :param methods: the method columns
+    :param about: lines on the units and the behaviour column, before the tables
+    :param after: lines after the tables
+    :param behaviour_label: the behaviour column's name
+    """
+    labels = {name: label for name, (label, _, _) in METHODS.items()}
+    commands = sorted({run.metadata.get("command", "?") for runs in results.values() for run in runs})
+    missing = missing_cells(specs, out)
+    return [
+        title,
+        "",
+        budget_text(budget, specs, out),
+        "",
+        "Command of the cells: " + (", ".join(f"`{c}`" for c in commands) if commands else "none finished") + ".",
+        "",
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores shared with other "
+        f"jobs (load average 4-7 during the runs), no GPU, torch {th.__version__}, {th.get_num_threads()} torch "
+        f"thread(s). Each cell's times, load average and finish time are in the last table and in its JSON "
+        f"(`{out}/cells/<cell>.<variant>.json`, `metadata`); its plot is `{out}/plots/<cell>.<variant>.png`.",
+        "",
+        *about,
+        f"PRMORL is evaluated with the fixed w_bc = 0.5 and, for {', '.join(budget['adapt_methods']) or 'none'}, "
+        "again after Regularization Weight Adaptation (Algorithm 2). Mean ± std over seeds where there are "
+        "several; `-` is a cell not run (yet).",
+        "",
+        *metric_tables(results, dataset_rows, methods, labels, budget["adapt_methods"], behaviour_label),
+        *after,
+        "",
+        "### Cells",
+        "",
+        *timing_table(results),
+        "",
+        "Missing cells: " + (", ".join(missing) if missing else "none") + ".",
+        "",
+    ]
+
+
+def missing_cells(specs: Sequence[CellSpec], out: Path) -> list[str]:
+    """The names of the cells without results."""
+    return [spec.name for spec in specs if not spec.is_done(out)]
+
+
+# --- main -----------------------------------------------------------------------------------------------------
+
+
+def d4morl_model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[str, Any]:
+    """
+    SPEC's settings: PRMORL's eta per regulariser, theta 0 except Diffusion on amateur data (1), and the number
+    of actions the Diffusion policy samples per state when acting.
+    """
+    _, model_class, policy = METHODS[method]
+    if model_class != "PRMORL":
+        return {}
+    theta = 1.0 if policy == "DiffusionPolicy" and quality == "amateur" else 0.0
+    kwargs: dict[str, Any] = {"theta": theta, "bc_scale": D4MORL_ETA[policy]}
+    if policy == "DiffusionPolicy":
+        kwargs["n_action_candidates"] = diffusion_candidates
+    return kwargs
+
+
+def method_steps(args: argparse.Namespace, method: str) -> int:
+    """The gradient steps of a method: its ``--method-steps`` entry, else ``--steps``."""
+    return int(args.method_steps.get(method, args.steps))
+
+
+def parse_method_steps(values: Sequence[str]) -> dict[str, int]:
+    """``["mocql=400"]`` -> ``{"mocql": 400}``."""
+    out = {}
+    for value in values:
+        method, sep, steps = value.partition("=")
+        if not sep or method not in METHODS or not steps.isdigit():
+            raise argparse.ArgumentTypeError(f"--method-steps wants METHOD=STEPS with METHOD in {list(METHODS)}")
+        out[method] = int(steps)
+    return out
+
+
+def build_specs(
+    args: argparse.Namespace,
+    datasets: Sequence[tuple[str, str, str]],
+    model_kwargs: Callable[[str, str], dict[str, Any]],
+    metadata: dict[str, Any],
+) -> list[CellSpec]:
+    """
+    One cell per dataset x method x seed, named by dataset, method, data tag, budget and seed.
+
+    :param args: the parsed common arguments (:func:`add_common_arguments`) with ``methods``
+    :param datasets: (name, env id, data tag for the cell names) per dataset
+    :param model_kwargs: ``(dataset name, method) -> constructor arguments``
+    :param metadata: written into every result (command, budget ...)
+    """
+    specs = []
+    for name, env_id, tag in datasets:
+        for method in args.methods:
+            _, model_class, policy = METHODS[method]
+            for seed in args.seeds:
+                specs.append(
+                    CellSpec(
+                        name=f"{name}_{method}_{tag}_steps{method_steps(args, method)}"
+                        + (f"_c{args.diffusion_candidates}" if policy == "DiffusionPolicy" else "")
+                        + ("" if args.max_steps is None else f"_max{args.max_steps}")
+                        + f"_s{seed}",
+                        dataset=name,
+                        method=method,
+                        model_class=model_class,
+                        policy=policy,
+                        model_kwargs=model_kwargs(name, method),
+                        env_id=env_id,
+                        steps=method_steps(args, method),
+                        seed=seed,
+                        n_episodes=args.episodes,
+                        adapt=model_class == "PRMORL" and method in args.adapt_methods,
+                        adapt_iterations=args.adapt_iterations,
+                        adapt_trajectories=args.adapt_trajectories,
+                        max_steps=args.max_steps,
+                        metadata=metadata,
+                    )
+                )
+    return specs
+
+
+def common_budget(args: argparse.Namespace, **extra: Any) -> dict[str, Any]:
+    """
+    Apply the common arguments (torch threads, ``--method-steps`` parsed in place) and return the budget dict
+    that the table header states and every cell records.
+
+    :param args: the parsed :func:`add_common_arguments`
+    :param extra: benchmark-specific budget entries
+    """
+    th.set_num_threads(args.torch_threads)
+    args.method_steps = parse_method_steps(args.method_steps)
+    keys = ("steps", "method_steps", "seeds", "episodes", "adapt_iterations", "adapt_trajectories", "adapt_methods",
+            "diffusion_candidates", "max_steps", "torch_threads")  # fmt: skip
+    return {**{key: getattr(args, key) for key in keys}, **extra}
+
+
+def add_common_arguments(parser: argparse.ArgumentParser, steps: int, n_trajectories: int) -> None:
+    """The options both benchmarks share."""
+    parser.add_argument("--steps", type=int, default=steps, help=f"gradient steps per cell (default {steps})")
+    parser.add_argument(
+        "--method-steps",
+        nargs="*",
+        default=[f"{m}={n}" for m, n in DEFAULT_METHOD_STEPS.items()],
+        help="per-method gradient steps replacing --steps, METHOD=STEPS (default "
+        + " ".join(f"{m}={n}" for m, n in DEFAULT_METHOD_STEPS.items())
+        + "; pass --method-steps alone for none)",
+    )
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (default 0; the paper: 0 1 2)")
+    parser.add_argument(
+        "--n-trajectories",
+        type=int,
+        default=n_trajectories,
+        help=f"trajectories per dataset (default {n_trajectories})",
+    )
+    parser.add_argument("--episodes", type=int, default=5, help="evaluation episodes per preference (default 5)")
+    parser.add_argument("--adapt-iterations", type=int, default=3, help="N of weight adaptation (default 3)")
+    parser.add_argument("--adapt-trajectories", type=int, default=10, help="K of weight adaptation (default 10)")
+    parser.add_argument(
+        "--adapt-methods",
+        nargs="*",
+        default=list(DEFAULT_ADAPT_METHODS),
+        help=f"PRMORL methods evaluated after weight adaptation too (default {' '.join(DEFAULT_ADAPT_METHODS)}; "
+        "the others with the fixed w_bc only)",
+    )
+    parser.add_argument(
+        "--diffusion-candidates",
+        type=int,
+        default=DEFAULT_DIFFUSION_CANDIDATES,
+        help=f"actions the Diffusion policy samples per state when acting (default {DEFAULT_DIFFUSION_CANDIDATES}; "
+        "the paper: 50)",
+    )
+    parser.add_argument(
+        "--torch-threads",
+        type=int,
+        default=1,
+        help="torch threads (default 1: on 2 shared cores, 2 threads ran MSE training 9x slower than 1)",
+    )
+    parser.add_argument("--max-steps", type=int, help="cut evaluation episodes (smoke tests only; default: the env's)")
+    parser.add_argument("--ray", metavar="ADDRESS", help="run cells as Ray tasks on this cluster ('local': start one)")
+    parser.add_argument("--ray-cpus", type=float, default=1.0, help="CPUs per Ray task (default 1)")
+    parser.add_argument("--table-only", action="store_true", help="rebuild the table from the cell files and stop")
+
+
+def budget_text(budget: dict[str, Any], specs: Sequence[CellSpec], out: Path) -> str:
+    """One line that states the budget."""
+    return (
+        f"Budget: {budget['steps']:,} gradient steps per cell (the paper: 1e6)"
+        + "".join(f", {m} {n:,}" for m, n in budget["method_steps"].items())
+        + ", batch 256, "
+        f"{budget['n_trajectories']} trajectories per dataset, seeds {budget['seeds']}; evaluation "
+        f"{budget['episodes']} episodes x 101 preferences"
+        + ("" if budget["max_steps"] is None else f" cut at {budget['max_steps']} steps (SMOKE TEST)")
+        + f"; Diffusion acts with {budget['diffusion_candidates']} sampled actions per state (the paper: 50)"
+        + (
+            f"; weight adaptation N = {budget['adapt_iterations']}, K = {budget['adapt_trajectories']} for "
+            + ", ".join(budget["adapt_methods"])
+            if budget["adapt_methods"]
+            else "; no weight adaptation"
+        )
+        + f". Cells finished: {sum(spec.is_done(out) for spec in specs)} of {len(specs)}."
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument("--pgmorl", type=Path, help="folder holding HalfCheetah-v2/ and Swimmer-v2/ (for collection)")
+    parser.add_argument("--datasets", nargs="+", choices=list(DATASETS), default=list(DATASETS))
+    parser.add_argument("--methods", nargs="+", choices=list(METHODS), default=list(METHODS))
+    parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache"), help="dataset cache folder")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/d4morl"), help="cell files and plots")
+    parser.add_argument("--table", type=Path, default=Path("benchmarks/results/d4morl_table.md"))
+    add_common_arguments(parser, steps=DEFAULT_STEPS, n_trajectories=DEFAULT_TRAJECTORIES)
+    args = parser.parse_args()
+
+    command = shlex.join(["python", *sys.argv])
+    budget = common_budget(args, n_trajectories=args.n_trajectories)
+    specs = build_specs(
+        args,
+        [(name, DATASETS[name][0], f"n{args.n_trajectories}") for name in args.datasets],
+        lambda name, method: d4morl_model_kwargs(method, DATASETS[name][2], args.diffusion_candidates),
+        {"command": command, "budget": budget, "benchmark": "d4morl", "code": code_version()},
+    )
+    datasets = {
+        name: load_d4morl_dataset(*DATASETS[name], args.n_trajectories, args.pgmorl, args.cache)
+        for name in args.datasets
+    }
+    labels = {name: label for name, (label, _, _) in METHODS.items()}
+    started = time.perf_counter()
+
+    def write_table() -> None:
+        results = load_results(args.out, specs)
+        rows = [
+            (name, f"{DATASETS[name][0].removeprefix('MO-')} {DATASETS[name][2]}", datasets[name],
+             HV_UNITS[DATASETS[name][0]])
+            for name in args.datasets
+        ]  # fmt: skip
+        paper = [
+            "| dataset | B | " + " | ".join(labels[m] for m in args.methods) + " |",
+            "| --- " * (len(args.methods) + 2) + "|",
+        ]
+        for name in args.datasets:
+            values = [f"{PAPER_HV[name]['B']:.3g}", *(f"{PAPER_HV[name][m]:.3g}" for m in args.methods)]
+            paper.append(
+                f"| {DATASETS[name][0].removeprefix('MO-')} {DATASETS[name][2]} | " + " | ".join(values) + " |"
+            )
+        lines = table_document(
+            "# D4MORL-style benchmark (the paper's Table 1)",
+            budget,
+            specs,
+            args.out,
+            results,
+            rows,
+            args.methods,
+            [
+                "Hv in units of 1e6 (HalfCheetah) and 1e4 (Swimmer), reference point 0; B is the dataset's own "
+                "non-dominated trajectory returns (of the trajectories trained on).",
+            ],
+            [
+                "### The paper's Table 1 (Hv; 1e6 gradient steps, D4MORL's 50,000-trajectory files, MuJoCo v2)",
+                "",
+                *paper,
+                "",
+                *COMPARISON_NOTES,
+            ],
+        )
+        write_text_atomic(args.table, "\n".join(lines))
+
+    if not args.table_only:
+        run_cells(specs, datasets, args.out, write_table, args.ray, args.ray_cpus)
+    write_table()
+    print(f"wrote {args.table} ({time.perf_counter() - started:.0f} s)", flush=True)
+
+
+#: How this table differs from the paper's, written below it.
+COMPARISON_NOTES = [
+    "Where and why the numbers differ from the paper's: (1) the budget: a few thousand gradient steps instead of "
+    "1e6, so the critic and the actor are far from converged, and the policies do not yet extrapolate beyond the "
+    "data as the paper's do (its Swimmer amateur methods exceed B); (2) data size: the first "
+    "`--n-trajectories` trajectories of a regeneration from the PGMORL policies, not D4MORL's 50,000, so B itself "
+    "is sparser; (3) dynamics: our envs run Gymnasium's MuJoCo v5 bodies (see the README), not the v2 of "
+    "mujoco-py, and our regenerated data's behaviour fronts match the paper's B within 2.1% "
+    "(benchmarks/results/datasets.md).",
+]
+
+
+if __name__ == "__main__":
+    main()
