@@ -11,6 +11,7 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn.utils import clip_grad_norm_
 
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
+from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.evaluation import resolve_bc_weights
 from sb3_prmorl.offline import OfflineMOAlgorithm
@@ -60,6 +61,8 @@ class PRMORL(OfflineMOAlgorithm):
     :param ema_every: gradient steps between EMA updates
     :param use_dataset_preferences: train with the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
+    :param use_bf16: run the network passes of training and acting under bfloat16 autocast (faster on CPUs with
+        AMX or AVX512-BF16 and on GPUs; losses, optimiser state and parameters stay float32)
     :param policy_kwargs: further keyword arguments of the policy
     :param tensorboard_log: tensorboard log folder
     :param verbose: 0 silent, 1 training logs on stdout
@@ -98,6 +101,7 @@ class PRMORL(OfflineMOAlgorithm):
         ema_start: int = 1000,
         ema_every: int = 5,
         use_dataset_preferences: bool = False,
+        use_bf16: bool = False,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         verbose: int = 0,
@@ -137,6 +141,7 @@ class PRMORL(OfflineMOAlgorithm):
         self.ema_decay = ema_decay
         self.ema_start = ema_start
         self.ema_every = ema_every
+        self.use_bf16 = use_bf16
         if _init_setup_model:
             self._setup_model()
 
@@ -176,50 +181,64 @@ class PRMORL(OfflineMOAlgorithm):
             raise RuntimeError("PRMORL has no dataset to train on: pass dataset=... or call set_dataset()")
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
-        eta, clip = self.resolved_bc_scale, self.resolved_max_grad_norm
+        clip = self.resolved_max_grad_norm
         for _ in range(gradient_steps):
             self._n_updates += 1
             batch = self.replay_buffer.sample(batch_size)
             conditions = th.cat((batch.observations, batch.augmented_preferences), dim=1)
-            next_conditions = th.cat((batch.next_observations, batch.augmented_preferences), dim=1)
 
-            with th.no_grad():
-                next_actions = self.policy.target_actions(next_conditions)
-                next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions))
-                # Per sample, the whole vector of the target critic whose scalarised value is smaller.
-                pessimistic = (next_values * batch.preferences).sum(dim=-1).argmin(dim=0)
-                next_value = next_values[pessimistic, th.arange(batch_size, device=self.device)]
-                target = batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
-
-            values = self.critic(self.policy.critic_input(conditions, batch.actions))
-            critic_loss = (values - target).pow(2).mean(dim=(1, 2)).sum()
+            with self._autocast():
+                critic_loss, q_mean = self._critic_loss(batch, conditions)
             self.critic.optimizer.zero_grad(set_to_none=True)
             critic_loss.backward()
             clip_grad_norm_(self.critic.parameters(), clip)
             self.critic.optimizer.step()
             self.logger.record_mean("train/critic_loss", critic_loss.item())
-            self.logger.record_mean("train/q_mean", values.mean().item())
+            self.logger.record_mean("train/q_mean", q_mean.item())
 
             if self._n_updates % self.policy_delay == 0:
-                policy_actions = self.actor.sample(conditions)
-                # The first critic scores the actor (TD3+BC); its weights get no gradient from this loss.
-                q_policy = self.critic(
-                    self.policy.critic_input(conditions, policy_actions), members=slice(0, 1), detach_params=True
-                )[0]
-                utility = (q_policy * batch.preferences).sum(dim=1)
-                scale = 1.0 / utility.abs().mean().detach().clamp_min(1e-8)
-                bc_loss = self.actor.bc_loss(conditions, batch.actions)
-                bc_weight = batch.bc_weights.squeeze(1)
-                actor_loss = (-(1.0 - bc_weight) * scale * utility + bc_weight * eta * bc_loss).mean()
+                with self._autocast():
+                    actor_loss, bc_loss, scale = self._actor_loss(batch, conditions)
                 self.actor.optimizer.zero_grad(set_to_none=True)
                 actor_loss.backward()
                 clip_grad_norm_(self.actor.parameters(), clip)
                 self.actor.optimizer.step()
                 self._update_targets()
                 self.logger.record_mean("train/actor_loss", actor_loss.item())
-                self.logger.record_mean("train/bc_loss", bc_loss.mean().item())
+                self.logger.record_mean("train/bc_loss", bc_loss.item())
                 self.logger.record_mean("train/lambda", scale.item())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _autocast(self) -> th.autocast:
+        """bfloat16 autocast of the network passes when ``use_bf16`` is set (losses stay in float32)."""
+        return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.use_bf16)
+
+    def _critic_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """The critics' squared error against the scalarised-pessimistic vector target, and their mean Q."""
+        with th.no_grad():
+            next_conditions = th.cat((batch.next_observations, batch.augmented_preferences), dim=1)
+            next_actions = self.policy.target_actions(next_conditions)
+            next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions)).float()
+            # Per sample, the whole vector of the target critic whose scalarised value is smaller.
+            pessimistic = (next_values * batch.preferences).sum(dim=-1).argmin(dim=0)
+            next_value = next_values[pessimistic, th.arange(len(pessimistic), device=self.device)]
+            target = batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
+        values = self.critic(self.policy.critic_input(conditions, batch.actions)).float()
+        return (values - target).pow(2).mean(dim=(1, 2)).sum(), values.detach().mean()
+
+    def _actor_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Eq. 14: ``mean[-(1 - w_bc) lambda w . Q(s, pi) + w_bc eta L_bc]``, with its BC term and lambda."""
+        policy_actions = self.actor.sample(conditions)
+        # The first critic scores the actor (TD3+BC); its weights get no gradient from this loss.
+        q_policy = self.critic(
+            self.policy.critic_input(conditions, policy_actions), members=slice(0, 1), detach_params=True
+        )[0].float()
+        utility = (q_policy * batch.preferences).sum(dim=1)
+        scale = 1.0 / utility.abs().mean().detach().clamp_min(1e-8)
+        bc_loss = self.actor.bc_loss(conditions, batch.actions).float()
+        bc_weight = batch.bc_weights.squeeze(1)
+        loss = (-(1.0 - bc_weight) * scale * utility + bc_weight * self.resolved_bc_scale * bc_loss).mean()
+        return loss, bc_loss.detach().mean(), scale
 
     def _update_targets(self) -> None:
         """Polyak-average the critic target (and the actor target, unless it follows an EMA schedule)."""
@@ -260,7 +279,8 @@ class PRMORL(OfflineMOAlgorithm):
             prefs = th.as_tensor(np.asarray(preferences, dtype=np.float32), device=self.device)
             weights = th.as_tensor(np.asarray(bc_weights, dtype=np.float32), device=self.device)
             conditions = th.cat((self.policy.normalize_observation(obs), augment_preferences(prefs, weights)), dim=1)
-            actions = self.policy.act(conditions, prefs, deterministic=deterministic).cpu().numpy()
+            with self._autocast():
+                actions = self.policy.act(conditions, prefs, deterministic=deterministic).float().cpu().numpy()
         return self.policy.unscale_action(actions)
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
