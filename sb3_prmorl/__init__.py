@@ -4,6 +4,7 @@ Importing the package registers the vector-reward MuJoCo env ids (``MO-HalfCheet
 """
 
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
+from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.data import (
     DatasetError,
     MODataset,
@@ -22,7 +23,10 @@ from sb3_prmorl.rollout import EpisodeBatch, run_episodes
 from sb3_prmorl.version import __version__
 
 __all__ = [
+    "BCP",
+    "MOCQL",
     "PRMORL",
+    "MORvS",
     "BCWeightTable",
     "CVAEPolicy",
     "DatasetError",
