@@ -488,6 +488,7 @@ def table_document(
         f"(`{out}/cells/<cell>.<variant>.json`, `metadata`); its plot is `{out}/plots/<cell>.<variant>.png`.",
         "",
         *about,
+        "",
         f"PRMORL is evaluated with the fixed w_bc = 0.5 and, for {', '.join(budget['adapt_methods']) or 'none'}, "
         "again after Regularization Weight Adaptation (Algorithm 2). Mean ± std over seeds where there are "
         "several; `-` is a cell not run (yet).",
@@ -602,15 +603,25 @@ def common_budget(args: argparse.Namespace, **extra: Any) -> dict[str, Any]:
     return {**{key: getattr(args, key) for key in keys}, **extra}
 
 
-def add_common_arguments(parser: argparse.ArgumentParser, steps: int, n_trajectories: int) -> None:
-    """The options both benchmarks share."""
+def add_common_arguments(
+    parser: argparse.ArgumentParser, steps: int, n_trajectories: int, method_steps: dict[str, int] | None = None
+) -> None:
+    """
+    The options both benchmarks share.
+
+    :param parser: the parser to extend
+    :param steps: the default ``--steps``
+    :param n_trajectories: the default ``--n-trajectories``
+    :param method_steps: the default ``--method-steps``; ``None``: :data:`DEFAULT_METHOD_STEPS`
+    """
+    method_steps = DEFAULT_METHOD_STEPS if method_steps is None else method_steps
     parser.add_argument("--steps", type=int, default=steps, help=f"gradient steps per cell (default {steps})")
     parser.add_argument(
         "--method-steps",
         nargs="*",
-        default=[f"{m}={n}" for m, n in DEFAULT_METHOD_STEPS.items()],
+        default=[f"{m}={n}" for m, n in method_steps.items()],
         help="per-method gradient steps replacing --steps, METHOD=STEPS (default "
-        + " ".join(f"{m}={n}" for m, n in DEFAULT_METHOD_STEPS.items())
+        + " ".join(f"{m}={n}" for m, n in method_steps.items())
         + "; pass --method-steps alone for none)",
     )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (default 0; the paper: 0 1 2)")
@@ -697,6 +708,7 @@ def main() -> None:
 
     def write_table() -> None:
         results = load_results(args.out, specs)
+        cols = columns(args.methods, labels, budget["adapt_methods"])
         rows = [
             (name, f"{DATASETS[name][0].removeprefix('MO-')} {DATASETS[name][2]}", datasets[name],
              HV_UNITS[DATASETS[name][0]])
@@ -711,6 +723,18 @@ def main() -> None:
             paper.append(
                 f"| {DATASETS[name][0].removeprefix('MO-')} {DATASETS[name][2]} | " + " | ".join(values) + " |"
             )
+        ratio = [
+            "| dataset | B | " + " | ".join(header for _, _, header in cols) + " |",
+            "| --- " * (len(cols) + 2) + "|",
+        ]
+        for name, label, dataset, unit in rows:
+            behaviour_hv = behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
+            cells = [f"{behaviour_hv / unit / PAPER_HV[name]['B']:.2f}"]
+            for method, variant, _ in cols:
+                runs = results.get((name, method, variant), [])
+                hv = np.mean([run.hypervolume for run in runs]) / unit if runs else None
+                cells.append("-" if hv is None else f"{hv / PAPER_HV[name][method]:.2f}")
+            ratio.append(f"| {label} | " + " | ".join(cells) + " |")
         lines = table_document(
             "# D4MORL-style benchmark (the paper's Table 1)",
             budget,
@@ -727,6 +751,10 @@ def main() -> None:
                 "### The paper's Table 1 (Hv; 1e6 gradient steps, D4MORL's 50,000-trajectory files, MuJoCo v2)",
                 "",
                 *paper,
+                "",
+                "### Our Hv over the paper's (same row and column)",
+                "",
+                *ratio,
                 "",
                 *COMPARISON_NOTES,
             ],

@@ -44,11 +44,13 @@ from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb_datasets
 #: SPEC's eta on single-preference data, by env.
 MOSB_ETA = {"MOSB-HalfCheetah-v5": 0.01, "MOSB-Hopper-v5": 0.5, "MOSB-Walker2d-v5": 0.5}
 
-#: The small default budget (about 20 minutes here for HalfCheetah medium).
+#: The small default budget (about 15 minutes here for HalfCheetah medium).
 DEFAULT_STEPS = 1000
-DEFAULT_SAC_STEPS = 10_000
-DEFAULT_DATA_STEPS = 50_000
+DEFAULT_SAC_STEPS = 5_000
+DEFAULT_DATA_STEPS = 20_000
 DEFAULT_METHODS = ("bcp", "mocql", "morvs", "mse", "cvae")
+#: MO-CQL trains at about 1 step/s here (30 sampled actions per state in its penalty).
+DEFAULT_METHOD_STEPS = {"mocql": 200}
 
 
 def mosb_model_kwargs(method: str, env_id: str, diffusion_candidates: int) -> dict[str, Any]:
@@ -90,7 +92,7 @@ def main() -> None:
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache"), help="dataset cache folder")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/mosb"), help="cell files and plots")
     parser.add_argument("--table", type=Path, default=Path("benchmarks/results/mosb_table.md"))
-    add_common_arguments(parser, steps=DEFAULT_STEPS, n_trajectories=0)
+    add_common_arguments(parser, steps=DEFAULT_STEPS, n_trajectories=0, method_steps=DEFAULT_METHOD_STEPS)
     args = parser.parse_args()
 
     command = shlex.join(["python", *sys.argv])
