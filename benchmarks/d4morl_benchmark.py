@@ -475,10 +475,21 @@ def table_document(
     labels = {name: label for name, (label, _, _) in METHODS.items()}
     commands = sorted({run.metadata.get("command", "?") for runs in results.values() for run in runs})
     missing = missing_cells(specs, out)
+    cell_seconds = {run.metadata["cell"]: run.metadata["timings"]["cell_seconds"] for runs in results.values()
+                    for run in runs}  # fmt: skip
+    finished = sorted(run.metadata["finished_utc"] for runs in results.values() for run in runs)
+    wall = (
+        f"Wall time: {sum(cell_seconds.values()) / 60:,.1f} min in {len(cell_seconds)} cells (training, evaluation "
+        f"and adaptation; the last finished at {finished[-1]})."
+        if finished
+        else "Wall time: no cell finished yet."
+    )
     return [
         title,
         "",
         budget_text(budget, specs, out),
+        "",
+        wall,
         "",
         "Command of the cells: " + (", ".join(f"`{c}`" for c in commands) if commands else "none finished") + ".",
         "",
