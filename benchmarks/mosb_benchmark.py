@@ -48,7 +48,7 @@ MOSB_ETA = {"MOSB-HalfCheetah-v5": 0.01, "MOSB-Hopper-v5": 0.5, "MOSB-Walker2d-v
 DEFAULT_STEPS = 1000
 DEFAULT_SAC_STEPS = 5_000
 DEFAULT_DATA_STEPS = 20_000
-DEFAULT_METHODS = ("bcp", "mocql", "morvs", "mse", "cvae")
+DEFAULT_METHODS = ("bcp", "mocql", "morvs", "mse")
 #: MO-CQL trains at about 1 step/s here (30 sampled actions per state in its penalty).
 DEFAULT_METHOD_STEPS = {"mocql": 200}
 
