@@ -8,8 +8,14 @@ the first ``--n-trajectories`` trajectories of a cached collection in ``--cache`
 :func:`sb3_prmorl.data.collect_d4morl` and cached.
 
 Protocol (Section 5): 101 preferences, 5 episodes each from random resets, hypervolume against the origin,
-sparsity and expected utility. PRMORL is evaluated twice: with the fixed ``w_bc = default_bc_weight`` and after
-Regularization Weight Adaptation (``model.adapt_weight``, N = 3 iterations of K = 10 trajectories).
+sparsity and expected utility. PRMORL is evaluated with the fixed ``w_bc = default_bc_weight`` and, for the
+``--adapt-methods``, again after Regularization Weight Adaptation (``model.adapt_weight``, N = 3 iterations of
+K = 10 trajectories).
+
+The default budget (:data:`DEFAULT_STEPS` gradient steps, MO-CQL fewer, :data:`DEFAULT_TRAJECTORIES`
+trajectories, one seed, Diffusion acting with :data:`DEFAULT_DIFFUSION_CANDIDATES` candidates and not adapted)
+was chosen from measured cells to finish in about an hour on a shared 2-core CPU; the options scale it to the
+paper's.
 
 A cell is one (dataset, method, seed) at one budget. Each finished cell leaves one ``ParetoFrontResult`` JSON per
 variant in ``<out>/cells/`` (its ``metadata`` holds the machine, budget, timings and the command) and a plot in
@@ -20,8 +26,8 @@ tasks (the ``sb3-prmorl[ray]`` extra) instead of one after the other in this pro
 Usage::
 
     nice python benchmarks/d4morl_benchmark.py --pgmorl /work/shared/pgmorl            # the default budget
-    python benchmarks/d4morl_benchmark.py --pgmorl /work/shared/pgmorl --steps 1000000 --seeds 0 1 2 \\
-        --n-trajectories 2000                                                         # towards the paper's
+    python benchmarks/d4morl_benchmark.py --pgmorl /work/shared/pgmorl --steps 1000000 --method-steps \\
+        --seeds 0 1 2 --n-trajectories 2000 --diffusion-candidates 50 --adapt-methods diffusion cvae mse  # the paper's
 """
 
 from __future__ import annotations
@@ -120,6 +126,7 @@ class CellSpec:
     :param adapt_iterations: N of Algorithm 2
     :param adapt_trajectories: K of Algorithm 2
     :param max_steps: cut evaluation episodes after this many steps (smoke tests); ``None``: the env's limit
+    :param torch_threads: torch threads of the process that runs the cell; ``None``: leave them
     :param metadata: written into every result of the cell (budget, command, machine ...)
     """
 
@@ -137,6 +144,7 @@ class CellSpec:
     adapt_iterations: int = 3
     adapt_trajectories: int = 10
     max_steps: int | None = None
+    torch_threads: int | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -188,6 +196,8 @@ def run_cell(spec: CellSpec, dataset: MODataset) -> dict[str, dict[str, Any]]:
     :param spec: the cell
     :param dataset: its training data
     """
+    if spec.torch_threads is not None:
+        th.set_num_threads(spec.torch_threads)
     started = time.perf_counter()
     load_start = os.getloadavg()
     model = MODEL_CLASSES[spec.model_class](
@@ -593,6 +603,7 @@ def build_specs(
                         adapt_iterations=args.adapt_iterations,
                         adapt_trajectories=args.adapt_trajectories,
                         max_steps=args.max_steps,
+                        torch_threads=args.torch_threads,
                         metadata=metadata,
                     )
                 )
@@ -780,13 +791,23 @@ def main() -> None:
 
 #: How this table differs from the paper's, written below it.
 COMPARISON_NOTES = [
-    "Where and why the numbers differ from the paper's: (1) the budget: a few thousand gradient steps instead of "
-    "1e6, so the critic and the actor are far from converged, and the policies do not yet extrapolate beyond the "
-    "data as the paper's do (its Swimmer amateur methods exceed B); (2) data size: the first "
-    "`--n-trajectories` trajectories of a regeneration from the PGMORL policies, not D4MORL's 50,000, so B itself "
-    "is sparser; (3) dynamics: our envs run Gymnasium's MuJoCo v5 bodies (see the README), not the v2 of "
-    "mujoco-py, and our regenerated data's behaviour fronts match the paper's B within 2.1% "
-    "(benchmarks/results/datasets.md).",
+    "Where and why these numbers differ from the paper's:",
+    "",
+    "- **Gradient steps.** The budget above is a small fraction of the paper's 1e6 steps. Supervised methods "
+    "(BC(P), MORvS(P)) converge fast, so their Hv at this budget can already be compared with the paper's. The "
+    "actor-critic methods (PRMORL's three regularisers, MO-CQL) rest on a vector critic that, after so few TD "
+    "steps at gamma 0.995, has not yet learnt preference-dependent values; its Q term pulls the actor to the "
+    "same actions at every preference, so their fronts shrink to a small region (see the plots) and their Hv "
+    "falls far below the paper's. Regularization Weight Adaptation moves w_bc where that pull hurts (the adapted "
+    "w_bc are in each cell's `bc_weights`); compare the fixed and adapted columns.",
+    "- **Acting and adaptation settings.** Diffusion samples fewer candidate actions than the paper's 50 and is "
+    "evaluated with the fixed w_bc only, and MO-CQL trains fewer steps than the others (both set in the budget "
+    "line above, for time).",
+    "- **Data.** The first `--n-trajectories` trajectories of a regeneration from the PGMORL policies, not "
+    "D4MORL's 50,000, so the behaviour front B is sparser (the B column of the ratio table).",
+    "- **Dynamics.** Our envs run Gymnasium's MuJoCo v5 bodies (see the README), not the v2 of mujoco-py; the "
+    "regenerated data's behaviour fronts match the paper's B within 2.1% (`benchmarks/results/datasets.md`).",
+    "- **Seeds.** The paper averages 3 seeds; a single seed here carries no error bar.",
 ]
 
 
