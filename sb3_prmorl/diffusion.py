@@ -12,6 +12,8 @@ import torch as th
 from torch import nn
 from torch.nn import functional as F
 
+from sb3_prmorl.activations import Mish
+
 
 def vp_beta_schedule(n_steps: int, beta_min: float = 0.1, beta_max: float = 10.0) -> np.ndarray:
     """
@@ -59,13 +61,13 @@ class Denoiser(nn.Module):
         self.time_mlp = nn.Sequential(
             SinusoidalTimeEmbedding(time_dim),
             nn.Linear(time_dim, 2 * time_dim),
-            nn.Mish(),
+            Mish(),
             nn.Linear(2 * time_dim, time_dim),
         )
         layers: list[nn.Module] = []
         in_dim = action_dim + time_dim + condition_dim
         for _ in range(n_layers):
-            layers += [nn.Linear(in_dim, hidden_dim), nn.Mish()]
+            layers += [nn.Linear(in_dim, hidden_dim), Mish()]
             in_dim = hidden_dim
         layers.append(nn.Linear(in_dim, action_dim))
         self.net = nn.Sequential(*layers)

@@ -18,6 +18,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 from torch.nn import functional as F
 
+from sb3_prmorl.activations import mish
 from sb3_prmorl.diffusion import GaussianDiffusion
 
 #: Added to the dataset's state standard deviation before dividing (SPEC).
@@ -60,7 +61,9 @@ class EnsembleLinear(nn.Module):
         :return: shape ``(members, batch, out)``
         """
         # Indexing with the full slice would add a slice-backward (a zero-fill and copy) per layer.
-        weight, bias = (self.weight, self.bias) if members == slice(None) else (self.weight[members], self.bias[members])
+        weight, bias = (
+            (self.weight, self.bias) if members == slice(None) else (self.weight[members], self.bias[members])
+        )
         if detach_params:
             weight, bias = weight.detach(), bias.detach()
         if x.dim() == 2:
@@ -97,7 +100,7 @@ class VectorCritic(nn.Module):
         for index, layer in enumerate(self.layers):
             x = layer(x, members, detach_params)
             if index < len(self.layers) - 1:
-                x = F.mish(x)
+                x = mish(x)
         return x
 
 
