@@ -72,8 +72,18 @@ class Denoiser(nn.Module):
         layers.append(nn.Linear(in_dim, action_dim))
         self.net = nn.Sequential(*layers)
 
-    def forward(self, noisy_action: th.Tensor, steps: th.Tensor, condition: th.Tensor) -> th.Tensor:
-        return self.net(th.cat((noisy_action, self.time_mlp(steps), condition), dim=-1))
+    def forward(self, noisy_action: th.Tensor, time_embedding: th.Tensor, condition: th.Tensor) -> th.Tensor:
+        """
+        :param noisy_action: ``x_t``, shape ``(batch, action_dim)``
+        :param time_embedding: ``time_mlp(t)`` per row, shape ``(batch, time_dim)`` (see :meth:`embed_steps`)
+        :param condition: shape ``(batch, condition_dim)``
+        :return: the predicted noise, shape ``(batch, action_dim)``
+        """
+        return self.net(th.cat((noisy_action, time_embedding, condition), dim=-1))
+
+    def embed_steps(self, n_steps: int, device: th.device) -> th.Tensor:
+        """The time embedding of every step ``0 .. n_steps - 1``, shape ``(n_steps, time_dim)``."""
+        return self.time_mlp(th.arange(n_steps, device=device))
 
 
 class GaussianDiffusion(nn.Module):
@@ -140,7 +150,9 @@ class GaussianDiffusion(nn.Module):
         noisy = (
             self.sqrt_alphas_cumprod[steps, None] * actions + self.sqrt_one_minus_alphas_cumprod[steps, None] * noise
         )
-        return F.mse_loss(self.denoiser(noisy, steps, condition), noise, reduction="none").mean(dim=1)
+        # Embed the T distinct steps once and look rows up, rather than run the time MLP on every row.
+        time_embedding = self.denoiser.embed_steps(self.n_steps, actions.device)[steps]
+        return F.mse_loss(self.denoiser(noisy, time_embedding, condition), noise, reduction="none").mean(dim=1)
 
     def sample(self, condition: th.Tensor) -> th.Tensor:
         """
@@ -151,9 +163,9 @@ class GaussianDiffusion(nn.Module):
         """
         batch = condition.shape[0]
         x = th.randn(batch, self.action_dim, device=condition.device)
+        time_table = self.denoiser.embed_steps(self.n_steps, condition.device)
         for step in reversed(range(self.n_steps)):
-            steps = th.full((batch,), step, device=condition.device, dtype=th.long)
-            epsilon = self.denoiser(x, steps, condition)
+            epsilon = self.denoiser(x, time_table[step].expand(batch, -1), condition)
             x0 = self.sqrt_recip_alphas_cumprod[step] * x - self.sqrt_recipm1_alphas_cumprod[step] * epsilon
             x0 = x0.clamp(-self.max_action, self.max_action)
             mean = self.posterior_mean_coef1[step] * x0 + self.posterior_mean_coef2[step] * x
