@@ -8,6 +8,8 @@ creates the envs, and the machine's load average (other jobs on the same cores s
 
     python benchmarks/eval_speed.py                         # 200-step episodes, 3 repeats
     python benchmarks/eval_speed.py --max-steps 500 --repeats 5 --backend auto
+    python benchmarks/eval_speed.py --policy MSEPolicy        # an (untrained) PRMORL network at SPEC's sizes
+    python benchmarks/eval_speed.py --policy DiffusionPolicy --max-steps 50 --repeats 1
 """
 
 from __future__ import annotations
@@ -22,11 +24,14 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import torch as th
+from speed import synthetic_dataset
 
 import sb3_prmorl.envs  # noqa: F401  (registers the MO-* ids)
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.preferences import evaluation_preferences
+from sb3_prmorl.prmorl import PRMORL
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -51,6 +56,15 @@ class LinearModel:
         return np.tanh(inputs.astype(np.float32) @ self.weights)
 
 
+def prmorl_model(args: argparse.Namespace) -> PRMORL:
+    """An untrained PRMORL of SPEC's sizes for the env (acting costs the same before and after training)."""
+    env = gym.make(args.env)
+    dataset = synthetic_dataset(env.observation_space.shape[0], env.action_space.shape[0])
+    env.close()
+    dataset.env_id = args.env
+    return PRMORL(args.policy, dataset=dataset, seed=0, device="cpu", use_bf16=args.bf16)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="MO-HalfCheetah-v2")
@@ -61,10 +75,20 @@ def main() -> None:
     # Small weights keep the cheetah from flipping (a pitch past 50 degrees ends the episode), so episodes
     # run to max_steps and the steps/s are those of full-length evaluation.
     parser.add_argument("--weight-scale", type=float, default=0.02)
-    parser.add_argument("--out", type=Path, default=RESULTS / "eval_speed.json")
+    parser.add_argument(
+        "--policy", default="linear", help="'linear', or a PRMORL policy (MSEPolicy, CVAEPolicy, DiffusionPolicy)"
+    )
+    parser.add_argument("--bf16", action="store_true", help="act under bfloat16 autocast (PRMORL policies)")
+    parser.add_argument("--threads", type=int, help="torch threads (default: torch's)")
+    parser.add_argument("--out", type=Path)
     args = parser.parse_args()
+    if args.threads:
+        th.set_num_threads(args.threads)
+    if args.out is None:
+        suffix = "" if args.policy == "linear" else f"_{args.policy}{'_bf16' if args.bf16 else ''}"
+        args.out = RESULTS / f"eval_speed{suffix}.json"
 
-    model = LinearModel(args.env, args.weight_scale)
+    model = LinearModel(args.env, args.weight_scale) if args.policy == "linear" else prmorl_model(args)
     prefs = evaluation_preferences(model.n_objectives)
     common = dict(n_episodes=args.episodes, bc_weight=0.5, max_steps=args.max_steps, backend=args.backend)
 
@@ -94,7 +118,10 @@ def main() -> None:
         "episodes_per_preference": args.episodes,
         "max_steps": args.max_steps,
         "backend": args.backend,
-        "weight_scale": args.weight_scale,
+        "policy": args.policy,
+        "bf16": args.bf16,
+        "torch_threads": th.get_num_threads(),
+        "weight_scale": args.weight_scale if args.policy == "linear" else None,
         # The two ways reset with different seeds (seeds follow the preference's index), so their counts differ.
         "env_steps_per_run": steps,
         "env_steps_upper_bound": len(prefs) * args.episodes * args.max_steps,
