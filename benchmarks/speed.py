@@ -15,6 +15,7 @@ import json
 import os
 import platform
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -102,8 +103,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=100, help="gradient steps per timed repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--batch-size", type=int, default=256)
+    parser.add_argument("--bf16", action="store_true", help="train under bfloat16 autocast (use_bf16=True)")
+    parser.add_argument("--threads", type=int, help="torch threads (default: torch's, 2 here)")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed.json")
     args = parser.parse_args()
+    if args.threads:
+        th.set_num_threads(args.threads)
 
     rate = matmul_rate()
     rows = []
@@ -111,7 +116,9 @@ def main() -> None:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
         for policy in args.policies:
-            model = PRMORL(policy, dataset=dataset, batch_size=args.batch_size, seed=0, device="cpu")
+            model = PRMORL(
+                policy, dataset=dataset, batch_size=args.batch_size, seed=0, device="cpu", use_bf16=args.bf16
+            )
             flops = step_flops(model)
             rates = steps_per_second(model, args.steps, args.repeats)
             median = statistics.median(rates)
@@ -128,9 +135,11 @@ def main() -> None:
             rows.append(row)
             print(json.dumps(row))
     result = {
-        "command": "python benchmarks/speed.py " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items() if k != "output"),
+        "command": "python benchmarks/speed.py " + " ".join(sys.argv[1:]),
         "machine": machine(),
-        "matmul_gflops_256x400x400": round(rate, 1),
+        "matmul_gflops_256x400x400_fp32": round(rate, 1),
+        "bf16": args.bf16,
+        "load_average_after": os.getloadavg(),
         "batch_size": args.batch_size,
         "policy_delay": 2,
         "results": rows,
