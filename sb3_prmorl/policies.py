@@ -384,9 +384,17 @@ class DiffusionPolicy(PRMORLPolicy):
         data.update(n_action_candidates=self.n_action_candidates)
         return data
 
+    #: Candidate rows scored per network call; larger batches are split, so activations stay in cache
+    #: (measured on 2 cores: 505 states x 50 candidates in one call ran 2.7x slower than in chunks of 32 states).
+    candidate_rows_per_call: ClassVar[int] = 2048
+
     def act(self, conditions: th.Tensor, preferences: th.Tensor, deterministic: bool = True) -> th.Tensor:
         batch, n = conditions.shape[0], self.n_action_candidates
-        # All candidates of all states in one reverse chain and one critic call.
+        states_per_call = max(1, self.candidate_rows_per_call // n)
+        if batch > states_per_call:
+            chunks = zip(conditions.split(states_per_call), preferences.split(states_per_call), strict=True)
+            return th.cat([self.act(c, p, deterministic) for c, p in chunks])
+        # All candidates of these states in one reverse chain and one critic call.
         repeated = conditions.repeat_interleave(n, dim=0)
         candidates = self.actor.sample(repeated)
         values = self.critic(self.critic_input(repeated, candidates))  # (critics, batch * n, objectives)
