@@ -258,7 +258,7 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train PRMORL on a dataset")
     train.add_argument("--dataset", default="embedded", help="dataset file, minari:<id>, or 'embedded' (default)")
     train.add_argument("--policy", type=_policy_name, default="MSEPolicy", help="mse, cvae or diffusion")
-    train.add_argument("--steps", type=int, default=3000, help="gradient steps (default 3000)")
+    train.add_argument("--steps", type=int, default=6000, help="gradient steps (default 6000)")
     train.add_argument("--batch-size", type=int, default=256)
     train.add_argument("--theta", type=float, default=0.0, help="PrefID threshold (default 0)")
     train.add_argument("--bc-scale", type=float, help="eta (default: the policy's D4MORL value)")
