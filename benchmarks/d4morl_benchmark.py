@@ -488,6 +488,8 @@ def table_document(
     cell_seconds = {run.metadata["cell"]: run.metadata["timings"]["cell_seconds"] for runs in results.values()
                     for run in runs}  # fmt: skip
     finished = sorted(run.metadata["finished_utc"] for runs in results.values() for run in runs)
+    loads = [run.metadata["load_average_start"][0] for runs in results.values() for run in runs]
+    load = f"1-minute load average {min(loads):.1f}-{max(loads):.1f} at the cells' starts" if loads else "no cell run"
     wall = (
         f"Wall time: {sum(cell_seconds.values()) / 60:,.1f} min in {len(cell_seconds)} cells (training, evaluation "
         f"and adaptation; the last finished at {finished[-1]})."
@@ -504,7 +506,7 @@ def table_document(
         "Command of the cells: " + (", ".join(f"`{c}`" for c in commands) if commands else "none finished") + ".",
         "",
         f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores shared with other "
-        f"jobs (load average 4-7 during the runs), no GPU, torch {th.__version__}, {th.get_num_threads()} torch "
+        f"jobs ({load}), no GPU, torch {th.__version__}, {th.get_num_threads()} torch "
         f"thread(s). Each cell's times, load average and finish time are in the last table and in its JSON "
         f"(`{out}/cells/<cell>.<variant>.json`, `metadata`); its plot is `{out}/plots/<cell>.<variant>.png`.",
         "",
