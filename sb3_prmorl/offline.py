@@ -356,11 +356,29 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
         :param observations: raw observations, shape ``(batch, obs_dim)``
         :param preferences: simplex rows, shape ``(batch, n_objectives)``
-        :param bc_weights: behaviour-cloning weights, shape ``(batch,)`` (used by PRMORL, ignored by others)
+        :param bc_weights: behaviour-cloning weights, shape ``(batch,)`` (used by PRMORL, ignored by the
+            baselines, accepted so that one evaluation loop serves every method)
         :param deterministic: act deterministically
         :return: actions in the env's bounds, shape ``(batch, act_dim)``
         """
-        raise NotImplementedError(f"{type(self).__name__} does not define predict_batch")
+        self.policy.set_training_mode(False)
+        with th.no_grad():
+            obs = th.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
+            prefs = th.as_tensor(np.asarray(preferences, dtype=np.float32), device=self.device)
+            conditions = self._acting_conditions(obs, prefs, bc_weights)
+            with self._autocast():
+                actions = self.policy.act(conditions, prefs, deterministic=deterministic).float().cpu().numpy()
+        return self.policy.unscale_action(actions)
+
+    def _acting_conditions(
+        self, observations: th.Tensor, preferences: th.Tensor, bc_weights: np.ndarray | None
+    ) -> th.Tensor:
+        """The policy input ``[normalised state, w]``; subclasses add or change inputs."""
+        return th.cat((self.policy.normalize_observation(observations), preferences), dim=1)
+
+    def _autocast(self) -> th.autocast:
+        """The autocast context of the network passes: disabled here; PRMORL enables bfloat16 on request."""
+        return th.autocast(self.device.type, enabled=False)
 
     def _check_inputs(
         self, observation: np.ndarray, preference: np.ndarray | list[float]

@@ -273,15 +273,15 @@ class PRMORL(OfflineMOAlgorithm):
         """
         if bc_weights is None:
             bc_weights = self.bc_weights_for(preferences)
-        self.policy.set_training_mode(False)
-        with th.no_grad():
-            obs = th.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
-            prefs = th.as_tensor(np.asarray(preferences, dtype=np.float32), device=self.device)
-            weights = th.as_tensor(np.asarray(bc_weights, dtype=np.float32), device=self.device)
-            conditions = th.cat((self.policy.normalize_observation(obs), augment_preferences(prefs, weights)), dim=1)
-            with self._autocast():
-                actions = self.policy.act(conditions, prefs, deterministic=deterministic).float().cpu().numpy()
-        return self.policy.unscale_action(actions)
+        return super().predict_batch(observations, preferences, bc_weights, deterministic)
+
+    def _acting_conditions(
+        self, observations: th.Tensor, preferences: th.Tensor, bc_weights: np.ndarray | None
+    ) -> th.Tensor:
+        weights = th.as_tensor(np.asarray(bc_weights, dtype=np.float32), device=self.device)
+        return th.cat(
+            (self.policy.normalize_observation(observations), augment_preferences(preferences, weights)), dim=1
+        )
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """

@@ -8,12 +8,12 @@ from typing import Any, ClassVar
 import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_prmorl.baselines._base import PreferenceConditionedBaseline
 from sb3_prmorl.baselines.policies import BCPolicy
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.offline import OfflineMOAlgorithm
 
 
-class BCP(PreferenceConditionedBaseline):
+class BCP(OfflineMOAlgorithm):
     """
     BC(P): preference-conditioned behaviour cloning, a baseline of PRMORL.
 

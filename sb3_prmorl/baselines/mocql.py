@@ -9,13 +9,13 @@ from typing import Any, ClassVar
 import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_prmorl.baselines._base import PreferenceConditionedBaseline
 from sb3_prmorl.baselines.policies import MOCQLPolicy, TanhGaussianActor
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import VectorCritic
 
 
-class MOCQL(PreferenceConditionedBaseline):
+class MOCQL(OfflineMOAlgorithm):
     """
     MO-CQL: conservative Q-learning with a vector critic and a preference-conditioned Gaussian policy, a
     baseline of PRMORL.
