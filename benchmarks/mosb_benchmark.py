@@ -134,7 +134,10 @@ def main() -> None:
                 "The paper's Table 2 trains 1e6 gradient steps on D4RL's medium, medium-replay and medium-expert "
                 "files. At this budget (a SAC agent of a few thousand steps, about a thousand gradient steps) the "
                 "table shows that the single-preference pipeline runs end to end; it does not reproduce the "
-                "paper's numbers.",
+                "paper's numbers. Read the Hv against the point of a policy that stands still: `vx + 1 = 1` and "
+                "`5 - sum(a^2) = 5` per step, (1 x 1000) x (5 x 1000) = 5e6; a front near 5.0 with a sparsity "
+                "near 0 is that point, and an early SAC agent's data (D) lie below it because its running costs "
+                "energy and earns little speed.",
             ],
             behaviour_label="D",
         )
