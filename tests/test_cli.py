@@ -32,7 +32,9 @@ def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
     assert (run / "model.zip").exists() and (run / "front.json").exists() and (run / "front.png").exists()
     assert len(json.loads((run / "front.json").read_text())["preferences"]) == 4
 
-    assert main(["--no-progress", "evaluate", str(run / "model.zip"), "--adapt", "none", "--bc-weight", "0.7", *FAST]) == 0
+    assert (
+        main(["--no-progress", "evaluate", str(run / "model.zip"), "--adapt", "none", "--bc-weight", "0.7", *FAST]) == 0
+    )
     assert "w_bc=0.7" in capsys.readouterr().out
     adapted = tmp_path / "adapted.zip"
     adapt = ["adapt", str(run / "model.zip"), "--iterations", "1", "--trajectories", "2", "--divisions", "2"]

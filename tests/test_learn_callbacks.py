@@ -18,7 +18,9 @@ class CountingCallback(BaseCallback):
 
 
 def make_model():
-    return PRMORL("MSEPolicy", dataset=tradeoff_dataset(100), batch_size=16, policy_kwargs=small_policy_kwargs("MSEPolicy"))
+    return PRMORL(
+        "MSEPolicy", dataset=tradeoff_dataset(100), batch_size=16, policy_kwargs=small_policy_kwargs("MSEPolicy")
+    )
 
 
 def test_callback_per_gradient_step_and_early_stop(tmp_path):

@@ -29,7 +29,13 @@ def test_preference_is_normalised(model):
 
 @pytest.mark.parametrize(
     ("preference", "message"),
-    [([1.0], "length 2"), ([0.2, 0.3, 0.5], "length 2"), ([np.nan, 1.0], "NaN"), ([-0.1, 1.1], ">= 0"), ([0, 0], "zero")],
+    [
+        ([1.0], "length 2"),
+        ([0.2, 0.3, 0.5], "length 2"),
+        ([np.nan, 1.0], "NaN"),
+        ([-0.1, 1.1], ">= 0"),
+        ([0, 0], "zero"),
+    ],
 )
 def test_bad_preferences_raise(model, preference, message):
     with pytest.raises(ValueError, match=message):

@@ -37,7 +37,9 @@ def test_mismatch_raises(env, message):
 
 
 def test_matching_env_is_accepted():
-    model = PRMORL("MSEPolicy", env=VectorRewardEnv(), dataset=tradeoff_dataset(50), policy_kwargs={"critic_arch": (8,)})
+    model = PRMORL(
+        "MSEPolicy", env=VectorRewardEnv(), dataset=tradeoff_dataset(50), policy_kwargs={"critic_arch": (8,)}
+    )
     assert model.n_objectives == 2
 
 
