@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 import sys
 import types
@@ -11,6 +12,10 @@ import numpy as np
 import torch as th
 
 from sb3_prmorl.data import MODataset
+
+#: The PGMORL behaviour policies, where this checkout has them: ``$SB3_PRMORL_PGMORL`` or ``../shared/pgmorl``
+#: beside the repository. Tests that need them skip elsewhere.
+PGMORL_ROOT = Path(os.environ.get("SB3_PRMORL_PGMORL", Path(__file__).resolve().parents[2] / "shared" / "pgmorl"))
 
 
 def random_dataset(

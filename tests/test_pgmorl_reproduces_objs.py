@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from sb3_prmorl.data.pgmorl import load_pgmorl_policies
 from sb3_prmorl.envs import make_env
+from tests._data_helpers import PGMORL_ROOT
 
-FOLDER = Path("/work/shared/pgmorl/HalfCheetah-v2")
+FOLDER = PGMORL_ROOT / "HalfCheetah-v2"
 
 
 @pytest.mark.skipif(not (FOLDER / "objs.txt").is_file(), reason="the PGMORL policies are not available here")

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from sb3_prmorl.data.safe_pickle import PGMORL_GLOBALS, RunningMeanStd, UnsafePickleError, load_pickle
-from tests._data_helpers import write_running_mean_std_pickle
+from tests._data_helpers import PGMORL_ROOT, write_running_mean_std_pickle
 
-SHARED = Path("/work/shared/pgmorl/HalfCheetah-v2/EP_env_params_0.pkl")
+SHARED = PGMORL_ROOT / "HalfCheetah-v2" / "EP_env_params_0.pkl"
 
 
 def _baselines_style_pickle(tmp_path: Path) -> Path:
