@@ -35,6 +35,14 @@ def mlp(input_dim: int, output_dim: int, net_arch: Sequence[int], activation: ty
     return nn.Sequential(*layers)
 
 
+def _placeholder_schedule(progress_remaining: float) -> float:
+    """The schedule a policy rebuilt by ``policy.load`` builds its optimisers with (their state is not in the file).
+
+    A module-level function, unlike a lambda, can be pickled into the saved policy.
+    """
+    return 0.0
+
+
 class EnsembleLinear(nn.Module):
     """
     ``n_members`` independent linear layers evaluated as one batched matrix multiply.
@@ -268,15 +276,17 @@ class PRMORLPolicy(BasePolicy):
         self.critic_target.train(False)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
+        # Not BaseModel's: it adds normalize_images, which these policies fix rather than take.
+        data = dict(
+            observation_space=self.observation_space,
+            action_space=self.action_space,
             n_objectives=self.n_objectives,
             n_critics=self.n_critics,
             critic_arch=self.critic_arch,
             actor_kwargs=self.actor_kwargs,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
-            lr_schedule=lambda _: 0.0,  # only needed to build optimisers, whose state is loaded separately
+            lr_schedule=_placeholder_schedule,
         )
         return data
 

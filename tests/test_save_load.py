@@ -63,3 +63,12 @@ def test_refuses_files_that_are_not_prmorl_models(tmp_path):
         PRMORL.load(tmp_path / "td3.zip")
     with pytest.raises(FileNotFoundError):
         PRMORL.load(tmp_path / "missing.zip")
+
+
+@pytest.mark.parametrize("policy", ["MSEPolicy", "DiffusionPolicy"])
+def test_policy_alone_round_trips(policy, tmp_path):
+    model = PRMORL(policy, dataset=tradeoff_dataset(50), seed=0, policy_kwargs=small_policy_kwargs(policy))
+    model.policy.save(tmp_path / "policy.pt")
+    loaded = type(model.policy).load(tmp_path / "policy.pt")
+    for name, tensor in model.policy.state_dict().items():
+        assert th.equal(loaded.state_dict()[name], tensor), name
