@@ -16,7 +16,6 @@ import os
 import platform
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -25,6 +24,7 @@ import torch as th
 from torch.utils.flop_counter import FlopCounterMode
 
 from sb3_prmorl import PRMORL, MODataset
+from sb3_prmorl._io import write_text_atomic
 
 SIZES = {"hopper": (11, 3), "halfcheetah": (17, 6)}
 POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
@@ -88,14 +88,6 @@ def machine() -> dict[str, object]:
     }
 
 
-def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp") as file:
-        file.write(text)
-    os.replace(file.name, path)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
@@ -144,7 +136,7 @@ def main() -> None:
         "policy_delay": 2,
         "results": rows,
     }
-    write_atomically(args.output, json.dumps(result, indent=2) + "\n")
+    write_text_atomic(args.output, json.dumps(result, indent=2) + "\n")
     print(f"matmul rate {rate:.1f} GFLOP/s; wrote {args.output}")
 
 

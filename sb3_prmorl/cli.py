@@ -32,10 +32,6 @@ def _policy_name(value: str) -> str:
     return name
 
 
-def _preference_grid(n_objectives: int, divisions: int | None) -> np.ndarray:
-    return evaluation_preferences(n_objectives, divisions)
-
-
 def _load_model(path: str, dataset: MODataset | None = None) -> PRMORL:
     try:
         return PRMORL.load(path, device="cpu", dataset=dataset)
@@ -78,7 +74,7 @@ def _evaluate_and_report(
         # Compare like with like: the behaviour front B holds returns of episodes cut at this length.
         args.max_steps = int(dataset.metadata["max_steps"])
         print(f"evaluating {args.max_steps}-step episodes, the length the dataset was collected with")
-    preferences = _preference_grid(model.n_objectives, args.divisions)
+    preferences = evaluation_preferences(model.n_objectives, args.divisions)
     rows = []
     bc_weight = args.bc_weight
     if args.adapt != "none" and bc_weight is None:
@@ -180,7 +176,7 @@ def cmd_adapt(args: argparse.Namespace) -> None:
     if env is None:
         raise CommandError("the model knows no env id: pass --env")
     assert model.n_objectives is not None
-    preferences = _preference_grid(model.n_objectives, args.divisions)
+    preferences = evaluation_preferences(model.n_objectives, args.divisions)
     weights = model.adapt_weight(
         env,
         preferences,
