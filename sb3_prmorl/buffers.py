@@ -8,7 +8,7 @@ import numpy as np
 import torch as th
 
 from sb3_prmorl.data.dataset import MODataset
-from sb3_prmorl.preferences import augment_preferences, sample_near_preferences
+from sb3_prmorl.preferences import sample_near_preferences
 
 
 class PreferenceBatch(NamedTuple):
@@ -21,7 +21,6 @@ class PreferenceBatch(NamedTuple):
     dones: th.Tensor  #: 1.0 for true terminals (no bootstrapping), ``(batch, 1)``
     preferences: th.Tensor  #: target preferences w drawn from P(w | tau), ``(batch, n_objectives)``
     bc_weights: th.Tensor  #: w_bc drawn from U(w_bc_min, 1), ``(batch, 1)``
-    augmented_preferences: th.Tensor  #: w_hat, ``(batch, n_objectives + 1)``
 
 
 class OfflineMOBuffer:
@@ -121,5 +120,4 @@ class OfflineMOBuffer:
             dones=self.dones[indices],
             preferences=preferences,
             bc_weights=bc_weights,
-            augmented_preferences=augment_preferences(preferences, bc_weights),
         )

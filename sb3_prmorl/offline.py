@@ -32,24 +32,20 @@ from sb3_prmorl.preferences import check_preferences
 SelfOfflineMOAlgorithm = TypeVar("SelfOfflineMOAlgorithm", bound="OfflineMOAlgorithm")
 
 #: Written into every saved model, so that ``load`` can tell one of our files from any other zip.
-MODEL_FORMAT_VERSION = 1
+MODEL_FORMAT_VERSION = 2
 
 
-class CosineSchedule:
+def cosine_decay(initial_value: float, gradient_steps: int, decay_steps: int) -> float:
     """
-    Cosine learning-rate decay from ``initial_value`` to 0 over one call of ``learn`` (SB3 schedule protocol).
+    The learning rate after ``gradient_steps`` of a cosine decay from ``initial_value`` to 0 over ``decay_steps``
+    (0 after that).
 
-    :param initial_value: the learning rate at the start
+    :param initial_value: the learning rate at step 0
+    :param gradient_steps: gradient steps taken so far in the model's life
+    :param decay_steps: length of the decay
     """
-
-    def __init__(self, initial_value: float) -> None:
-        self.initial_value = float(initial_value)
-
-    def __call__(self, progress_remaining: float) -> float:
-        return self.initial_value * 0.5 * (1.0 + math.cos(math.pi * (1.0 - progress_remaining)))
-
-    def __repr__(self) -> str:
-        return f"CosineSchedule({self.initial_value})"
+    fraction = min(gradient_steps / decay_steps, 1.0)
+    return initial_value * 0.5 * (1.0 + math.cos(math.pi * fraction))
 
 
 class GradientStepProgressBar(ProgressBarCallback):
@@ -74,7 +70,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file (format detected); may be
         left out and given later with :meth:`set_dataset` (for example after :meth:`load`)
     :param learning_rate: learning rate, a float or an SB3 schedule
-    :param cosine_lr: decay a float ``learning_rate`` to 0 along a cosine over each ``learn`` call
+    :param lr_decay_steps: decay a float ``learning_rate`` to 0 along a cosine over this many gradient steps of the
+        model's life, however they are split into ``learn`` calls; ``None`` keeps it constant
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of target networks
     :param gamma: discount factor
@@ -99,7 +96,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         env: GymEnv | str | None,
         dataset: MODataset | str | os.PathLike | None,
         learning_rate: float | Schedule,
-        cosine_lr: bool = True,
+        lr_decay_steps: int | None = None,
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
@@ -112,8 +109,12 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         seed: int | None = None,
         device: th.device | str = "auto",
     ) -> None:
-        if cosine_lr and isinstance(learning_rate, (int, float)):
-            learning_rate = CosineSchedule(learning_rate)
+        if lr_decay_steps is not None:
+            if not isinstance(learning_rate, (int, float)):
+                raise ValueError("lr_decay_steps needs a float learning_rate, not a schedule")
+            if lr_decay_steps < 1:
+                raise ValueError(f"lr_decay_steps must be >= 1 or None, got {lr_decay_steps}")
+        self.lr_decay_steps = lr_decay_steps
         super().__init__(
             policy,
             env,
@@ -264,6 +265,19 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         self._build_buffer()
 
     # --- training -----------------------------------------------------------------------------------------
+
+    def _update_learning_rate(self, optimizers: th.optim.Optimizer | list[th.optim.Optimizer]) -> None:
+        # A decay over gradient steps rather than SB3's progress through one learn call, so that splitting
+        # training into several calls changes nothing.
+        if self.lr_decay_steps is None:
+            super()._update_learning_rate(optimizers)
+            return
+        assert isinstance(self.learning_rate, (int, float))
+        rate = cosine_decay(float(self.learning_rate), self._n_updates, self.lr_decay_steps)
+        self.logger.record("train/learning_rate", rate)
+        for optimizer in optimizers if isinstance(optimizers, list) else [optimizers]:
+            for group in optimizer.param_groups:
+                group["lr"] = rate
 
     def _setup_learn(
         self,
@@ -459,9 +473,14 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             force_reset=force_reset,
             **kwargs,
         )
+        model._upgrade_loaded(model.prmorl_format_version)
+        model.prmorl_format_version = MODEL_FORMAT_VERSION
         if dataset is not None:
             model.set_dataset(dataset)
         return model
+
+    def _upgrade_loaded(self, format_version: int) -> None:
+        """Set what a model file of an older ``format_version`` does not hold (subclasses know their changes)."""
 
     @classmethod
     def _check_model_file(cls, path: str | pathlib.Path | io.BufferedIOBase) -> None:

@@ -115,6 +115,11 @@ def check_preferences(preference: np.ndarray | list[float], n_objectives: int) -
     return prefs / totals
 
 
+#: How PRMORL feeds (w, w_bc) to its networks: "separate" keeps w at full scale beside w_bc; "augmented" is the
+#: paper's w_hat = ((1 - w_bc) w, w_bc). Both carry the same information in n_objectives + 1 numbers.
+PREFERENCE_INPUTS = ("separate", "augmented")
+
+
 def augment_preferences(preferences: th.Tensor, bc_weights: th.Tensor) -> th.Tensor:
     """
     The augmented preference ``w_hat = ((1 - w_bc) * w, w_bc)``.
@@ -125,6 +130,26 @@ def augment_preferences(preferences: th.Tensor, bc_weights: th.Tensor) -> th.Ten
     """
     bc_weights = bc_weights.reshape(-1, 1).to(preferences.dtype)
     return th.cat(((1.0 - bc_weights) * preferences, bc_weights), dim=1)
+
+
+def preference_features(preferences: th.Tensor, bc_weights: th.Tensor, mode: str = "separate") -> th.Tensor:
+    """
+    The preference part of PRMORL's network input.
+
+    ``"augmented"`` is the paper's ``w_hat``; as ``w_bc`` goes to 1 it shrinks ``w`` towards 0, so a network sees
+    ever smaller differences between preferences exactly where it should imitate the data of that preference.
+    ``"separate"`` is ``(w, w_bc)``: the same information with ``w`` at full scale.
+
+    :param preferences: shape ``(batch, n_objectives)``
+    :param bc_weights: shape ``(batch,)`` or ``(batch, 1)``
+    :param mode: one of :data:`PREFERENCE_INPUTS`
+    :return: shape ``(batch, n_objectives + 1)``
+    """
+    if mode == "augmented":
+        return augment_preferences(preferences, bc_weights)
+    if mode == "separate":
+        return th.cat((preferences, bc_weights.reshape(-1, 1).to(preferences.dtype)), dim=1)
+    raise ValueError(f"preference_input must be one of {PREFERENCE_INPUTS}, got {mode!r}")
 
 
 def sample_dirichlet(n: int, n_objectives: int, generator: th.Generator | None = None, device=None) -> th.Tensor:

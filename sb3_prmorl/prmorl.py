@@ -16,7 +16,16 @@ from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.evaluation import resolve_bc_weights
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
-from sb3_prmorl.preferences import augment_preferences
+from sb3_prmorl.preferences import PREFERENCE_INPUTS, preference_features
+
+
+#: The settings of the paper and the authors' code where this library's defaults differ (see the README's
+#: "Where this differs" for the measurements behind each): ``PRMORL(policy, env, dataset=..., **PAPER_SETTINGS)``.
+PAPER_SETTINGS: dict[str, Any] = {
+    "preference_input": "augmented",  # the networks see w_hat = ((1 - w_bc) w, w_bc)
+    "lr_decay_steps": 1_000_000,  # cosine decay over the paper's 1e6 gradient steps
+    "policy_delay": 2,
+}
 
 
 class PRMORL(OfflineMOAlgorithm):
@@ -40,7 +49,8 @@ class PRMORL(OfflineMOAlgorithm):
         (the format is detected). May be left out to build a model that is given data later
         (:meth:`set_dataset`), for example after :meth:`load`.
     :param learning_rate: Adam learning rate of actor and critic, a float or an SB3 schedule
-    :param cosine_lr: decay a float ``learning_rate`` to 0 along a cosine over each ``learn`` call
+    :param lr_decay_steps: decay a float ``learning_rate`` to 0 along a cosine over this many gradient steps
+        (however they are split into ``learn`` calls); ``None`` keeps it constant
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of the target networks
     :param gamma: discount factor (0.995 suits 500-step episodes)
@@ -50,6 +60,9 @@ class PRMORL(OfflineMOAlgorithm):
         (Diffusion 100, CVAE 200, MSE 50)
     :param bc_weight_min: w_bc is drawn from ``U(bc_weight_min, 1)`` in training and adapted within that range
     :param default_bc_weight: the w_bc that ``predict`` uses before :meth:`adapt_weight` has been called
+    :param preference_input: how the networks see the preference and w_bc: ``"separate"`` feeds ``(w, w_bc)``,
+        ``"augmented"`` the paper's ``w_hat = ((1 - w_bc) w, w_bc)`` (see
+        :func:`~sb3_prmorl.preferences.preference_features`)
     :param policy_delay: one actor (and target) update every ``policy_delay`` critic updates
     :param max_grad_norm: gradient-norm clip of actor and critic; ``None`` takes the policy's default
         (Diffusion 5, others 100)
@@ -84,7 +97,7 @@ class PRMORL(OfflineMOAlgorithm):
         env: GymEnv | str | None = None,
         dataset: MODataset | str | os.PathLike | None = None,
         learning_rate: float | Schedule = 3e-4,
-        cosine_lr: bool = True,
+        lr_decay_steps: int | None = None,
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
@@ -92,6 +105,7 @@ class PRMORL(OfflineMOAlgorithm):
         bc_scale: float | None = None,
         bc_weight_min: float = 0.2,
         default_bc_weight: float = 0.5,
+        preference_input: str = "separate",
         policy_delay: int = 2,
         max_grad_norm: float | None = None,
         n_critics: int = 2,
@@ -114,7 +128,7 @@ class PRMORL(OfflineMOAlgorithm):
             env,
             dataset,
             learning_rate,
-            cosine_lr=cosine_lr,
+            lr_decay_steps=lr_decay_steps,
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,
@@ -129,10 +143,13 @@ class PRMORL(OfflineMOAlgorithm):
         )
         if not bc_weight_min <= default_bc_weight <= 1.0:
             raise ValueError(f"default_bc_weight must lie in [bc_weight_min, 1], got {default_bc_weight}")
+        if preference_input not in PREFERENCE_INPUTS:
+            raise ValueError(f"preference_input must be one of {PREFERENCE_INPUTS}, got {preference_input!r}")
         if policy_delay < 1:
             raise ValueError(f"policy_delay must be >= 1, got {policy_delay}")
         self.bc_scale = bc_scale
         self.default_bc_weight = default_bc_weight
+        self.preference_input = preference_input
         self.policy_delay = policy_delay
         self.max_grad_norm = max_grad_norm
         self.n_critics = n_critics
@@ -185,7 +202,7 @@ class PRMORL(OfflineMOAlgorithm):
         for _ in range(gradient_steps):
             self._n_updates += 1
             batch = self.replay_buffer.sample(batch_size)
-            conditions = th.cat((batch.observations, batch.augmented_preferences), dim=1)
+            conditions = self._conditions(batch.observations, batch.preferences, batch.bc_weights)
 
             with self._autocast():
                 critic_loss, q_mean = self._critic_loss(batch, conditions)
@@ -213,16 +230,28 @@ class PRMORL(OfflineMOAlgorithm):
         """bfloat16 autocast of the network passes when ``use_bf16`` is set (losses stay in float32)."""
         return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.use_bf16)
 
+    def _conditions(self, observations: th.Tensor, preferences: th.Tensor, bc_weights: th.Tensor) -> th.Tensor:
+        """The actor's input ``[normalised state, preference features]`` (see ``preference_input``)."""
+        return th.cat((observations, preference_features(preferences, bc_weights, self.preference_input)), dim=1)
+
+    @th.no_grad()
+    def _critic_target(self, batch: PreferenceBatch) -> th.Tensor:
+        """
+        The vector target ``y = r + gamma (1 - terminal) Q'(s', a')`` of every sample, with ``a'`` from the target
+        actor and ``Q'`` the whole vector of the target critic whose scalarised value ``w . Q'`` is the smallest.
+
+        :return: shape ``(batch, n_objectives)``
+        """
+        next_conditions = self._conditions(batch.next_observations, batch.preferences, batch.bc_weights)
+        next_actions = self.policy.target_actions(next_conditions)
+        next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions)).float()
+        pessimistic = (next_values * batch.preferences).sum(dim=-1).argmin(dim=0)
+        next_value = next_values[pessimistic, th.arange(len(pessimistic), device=self.device)]
+        return batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
+
     def _critic_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """The critics' squared error against the scalarised-pessimistic vector target, and their mean Q."""
-        with th.no_grad():
-            next_conditions = th.cat((batch.next_observations, batch.augmented_preferences), dim=1)
-            next_actions = self.policy.target_actions(next_conditions)
-            next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions)).float()
-            # Per sample, the whole vector of the target critic whose scalarised value is smaller.
-            pessimistic = (next_values * batch.preferences).sum(dim=-1).argmin(dim=0)
-            next_value = next_values[pessimistic, th.arange(len(pessimistic), device=self.device)]
-            target = batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
+        """The critics' squared error against :meth:`_critic_target`, and their mean Q."""
+        target = self._critic_target(batch)
         values = self.critic(self.policy.critic_input(conditions, batch.actions)).float()
         return (values - target).pow(2).mean(dim=(1, 2)).sum(), values.detach().mean()
 
@@ -279,9 +308,7 @@ class PRMORL(OfflineMOAlgorithm):
         self, observations: th.Tensor, preferences: th.Tensor, bc_weights: np.ndarray | None
     ) -> th.Tensor:
         weights = th.as_tensor(np.asarray(bc_weights, dtype=np.float32), device=self.device)
-        return th.cat(
-            (self.policy.normalize_observation(observations), augment_preferences(preferences, weights)), dim=1
-        )
+        return self._conditions(self.policy.normalize_observation(observations), preferences, weights)
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """
@@ -371,6 +398,11 @@ class PRMORL(OfflineMOAlgorithm):
         return adapted
 
     # --- saving -------------------------------------------------------------------------------------------
+
+    def _upgrade_loaded(self, format_version: int) -> None:
+        # Format 1 predates preference_input: those models were trained on the paper's w_hat.
+        if format_version < 2:
+            self.preference_input = "augmented"
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "actor_target", "critic", "critic_target"]

@@ -32,7 +32,8 @@ class BCP(OfflineMOAlgorithm):
     :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file; may be given later with
         :meth:`set_dataset`
     :param learning_rate: Adam learning rate, a float or an SB3 schedule
-    :param cosine_lr: decay a float ``learning_rate`` to 0 along a cosine over each ``learn`` call
+    :param lr_decay_steps: decay a float ``learning_rate`` to 0 along a cosine over this many gradient steps
+        (however they are split into ``learn`` calls); ``None`` keeps it constant
     :param batch_size: transitions per gradient step
     :param use_dataset_preferences: condition on the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
@@ -53,7 +54,7 @@ class BCP(OfflineMOAlgorithm):
         env: GymEnv | str | None = None,
         dataset: MODataset | str | os.PathLike | None = None,
         learning_rate: float | Schedule = 3e-4,
-        cosine_lr: bool = True,
+        lr_decay_steps: int | None = None,
         batch_size: int = 256,
         use_dataset_preferences: bool = False,
         policy_kwargs: dict[str, Any] | None = None,
@@ -68,7 +69,7 @@ class BCP(OfflineMOAlgorithm):
             env,
             dataset,
             learning_rate,
-            cosine_lr=cosine_lr,
+            lr_decay_steps=lr_decay_steps,
             batch_size=batch_size,
             theta=0.0,  # the behaviour preference itself: BC(P) imitates each trajectory at its own preference
             use_dataset_preferences=use_dataset_preferences,

@@ -49,7 +49,8 @@ class MOCQL(OfflineMOAlgorithm):
     :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file; may be given later with
         :meth:`set_dataset`
     :param learning_rate: Adam learning rate of actor, critic and temperature, a float or an SB3 schedule
-    :param cosine_lr: decay a float ``learning_rate`` to 0 along a cosine over each ``learn`` call
+    :param lr_decay_steps: decay a float ``learning_rate`` to 0 along a cosine over this many gradient steps
+        (however they are split into ``learn`` calls); ``None`` keeps it constant
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of the target critic
     :param gamma: discount factor
@@ -84,7 +85,7 @@ class MOCQL(OfflineMOAlgorithm):
         env: GymEnv | str | None = None,
         dataset: MODataset | str | os.PathLike | None = None,
         learning_rate: float | Schedule = 3e-4,
-        cosine_lr: bool = True,
+        lr_decay_steps: int | None = None,
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
@@ -108,7 +109,7 @@ class MOCQL(OfflineMOAlgorithm):
             env,
             dataset,
             learning_rate,
-            cosine_lr=cosine_lr,
+            lr_decay_steps=lr_decay_steps,
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,

@@ -75,7 +75,8 @@ class MORvS(BCP):
     :param dataset: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file; may be given later with
         :meth:`set_dataset` (the return statistics and target model stay those of the first dataset)
     :param learning_rate: Adam learning rate, a float or an SB3 schedule
-    :param cosine_lr: decay a float ``learning_rate`` to 0 along a cosine over each ``learn`` call
+    :param lr_decay_steps: decay a float ``learning_rate`` to 0 along a cosine over this many gradient steps
+        (however they are split into ``learn`` calls); ``None`` keeps it constant
     :param batch_size: transitions per gradient step
     :param target_return_scale: factor on the per-step return target at deployment (PEDA's ``rtg_scale``)
     :param use_dataset_preferences: condition on the dataset's stored behaviour preferences instead of the
@@ -99,7 +100,7 @@ class MORvS(BCP):
         env: GymEnv | str | None = None,
         dataset: MODataset | str | os.PathLike | None = None,
         learning_rate: float | Schedule = 1e-3,
-        cosine_lr: bool = True,
+        lr_decay_steps: int | None = None,
         batch_size: int = 256,
         target_return_scale: float = 1.0,
         use_dataset_preferences: bool = False,
@@ -116,7 +117,7 @@ class MORvS(BCP):
             env,
             dataset,
             learning_rate,
-            cosine_lr=cosine_lr,
+            lr_decay_steps=lr_decay_steps,
             batch_size=batch_size,
             use_dataset_preferences=use_dataset_preferences,
             policy_kwargs=policy_kwargs,
