@@ -18,7 +18,6 @@ from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, preference_features
 
-
 #: The settings of the paper and the authors' code where this library's defaults differ (see the README's
 #: "Where this differs" for the measurements behind each): ``PRMORL(policy, env, dataset=..., **PAPER_SETTINGS)``.
 PAPER_SETTINGS: dict[str, Any] = {
