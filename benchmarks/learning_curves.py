@@ -1,0 +1,360 @@
+"""
+Learning curves: each method's Pareto front (Hv, Sp, EU) at checkpoints of one training run, over seeds.
+
+The benchmark's main output. A cell is one (dataset, method, seed): it trains to each of ``--checkpoints``
+gradient steps in turn and evaluates there with the paper's protocol (101 preferences x 5 episodes, hypervolume
+against the origin). PRMORL is evaluated with its fixed ``default_bc_weight`` and after Regularization Weight
+Adaptation (Algorithm 2, N = 3 iterations of K = 10 trajectories); the baselines once.
+
+Cheaper intermediate checkpoints: adapting at all 101 preferences costs 3,030 episodes, more than the training
+between two early checkpoints, so intermediate checkpoints adapt at ``--intermediate-adapt-preferences`` evenly
+spaced preferences and act at the others with the interpolated weight (``model.predict`` does that); the last
+checkpoint adapts at all 101. Diffusion acts with ``--diffusion-candidates`` candidates at intermediate
+checkpoints and ``--diffusion-final-candidates`` at the last. Each checkpoint records the protocol it used.
+
+Cells are JSON files, ``<out>/cells/<dataset>_<method>_s<seed>.json``, written atomically after every
+checkpoint together with the model (``<cache>/<cell>.zip``), so an interrupted run resumes at its last
+checkpoint (the sampling generator then restarts from the seed, which the cell records as ``resumed_at``).
+A cell records the commit it ran on and refuses to run on a library tree with uncommitted changes unless
+``--allow-dirty`` is given (then the cell says so). ``--report`` rebuilds the markdown summary, the plots (Hv
+against gradient steps and against training wall-clock, mean and std over seeds, with B and the paper's value)
+and ``d4morl_table.md`` (each cell at the largest budget all its seeds reached) from the cells alone.
+
+Usage::
+
+    nohup python benchmarks/learning_curves.py --pgmorl /work/shared/pgmorl --datasets halfcheetah-amateur \\
+        --methods mse bcp --seeds 0 1 2 &                          # fills cells; rerun to resume
+    python benchmarks/learning_curves.py --report                  # summary, plots and table from the cells
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from d4morl_benchmark import D4MORL_ETA, DATASETS, HV_UNITS, PAPER_HV, code_version, load_d4morl_dataset, machine_info
+
+from sb3_prmorl import PAPER_SETTINGS, PRMORL
+from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.baselines import BCP, MORvS
+from sb3_prmorl.cli import behaviour_row
+from sb3_prmorl.data import MODataset
+from sb3_prmorl.evaluation import evaluate_pareto_front
+from sb3_prmorl.preferences import evaluation_preferences
+
+#: Method name -> (label, model class, policy, constructor arguments beyond SPEC's per-regulariser ones).
+METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
+    "mse": ("PRMORL MSE", PRMORL, "MSEPolicy", {}),
+    "mse-paper": ("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", dict(PAPER_SETTINGS)),
+    "mse-delay1": ("PRMORL MSE, policy_delay 1", PRMORL, "MSEPolicy", {"policy_delay": 1}),
+    "cvae": ("PRMORL CVAE", PRMORL, "CVAEPolicy", {}),
+    "diffusion": ("PRMORL Diffusion", PRMORL, "DiffusionPolicy", {}),
+    "bcp": ("BC(P)", BCP, "MlpPolicy", {}),
+    "morvs": ("MORvS(P)", MORvS, "MlpPolicy", {}),
+}
+PAPER_COLUMN = {"mse": "mse", "mse-paper": "mse", "mse-delay1": "mse", "cvae": "cvae", "diffusion": "diffusion",
+                "bcp": "bcp", "morvs": "morvs"}  # fmt: skip
+DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
+
+
+def model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[str, Any]:
+    """SPEC's eta and theta of the PRMORL regulariser (theta 1 for Diffusion on amateur data), plus the method's."""
+    _, model_class, policy, extra = METHODS[method]
+    if model_class is not PRMORL:
+        return dict(extra)
+    kwargs: dict[str, Any] = {"bc_scale": D4MORL_ETA[policy], **extra}
+    kwargs["theta"] = 1.0 if policy == "DiffusionPolicy" and quality == "amateur" else 0.0
+    if policy == "DiffusionPolicy":
+        kwargs["n_action_candidates"] = diffusion_candidates
+    return kwargs
+
+
+def evaluate_checkpoint(
+    model: Any, env_id: str, seed: int, final: bool, args: argparse.Namespace
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
+    preferences = evaluation_preferences(model.n_objectives)
+    protocol: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed}
+    fronts: dict[str, Any] = {}
+
+    def front(**kwargs: Any) -> dict[str, Any]:
+        begin = time.perf_counter()
+        result = evaluate_pareto_front(model, env_id, n_episodes=args.episodes, seed=seed, **kwargs)
+        return {
+            "hypervolume": result.hypervolume,
+            "sparsity": result.sparsity,
+            "expected_utility": result.expected_utility,
+            "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
+            "seconds": time.perf_counter() - begin,
+        }
+
+    if not isinstance(model, PRMORL):
+        fronts["front"] = front()
+        return fronts, protocol
+    if model.policy_class.__name__ == "DiffusionPolicy":
+        model.policy.n_action_candidates = args.diffusion_final_candidates if final else args.diffusion_candidates
+        protocol["n_action_candidates"] = model.policy.n_action_candidates
+    fronts["fixed"] = front(bc_weight=model.default_bc_weight)
+    adapt_at = preferences
+    if not final and args.intermediate_adapt_preferences < len(preferences):
+        adapt_at = preferences[np.linspace(0, len(preferences) - 1, args.intermediate_adapt_preferences).round()
+                               .astype(int)]  # fmt: skip
+    begin = time.perf_counter()
+    model.bc_weights = None  # adapt afresh: an earlier checkpoint's weights belong to another policy
+    model.adapt_weight(env_id, adapt_at, seed=seed + 1)
+    protocol.update(adapt_preferences=len(adapt_at), adapt_seconds=time.perf_counter() - begin)
+    fronts["adapted"] = front()
+    fronts["adapted"]["bc_weights"] = model.bc_weights_for(preferences).round(4).tolist()
+    return fronts, protocol
+
+
+def run_cell(
+    name: str, dataset_name: str, method: str, seed: int, dataset: MODataset, args: argparse.Namespace
+) -> None:
+    """Train one cell checkpoint by checkpoint, writing its JSON (and model) after each."""
+    env_id, _, quality = DATASETS[dataset_name]
+    path, model_path = args.out / "cells" / f"{name}.json", args.cache / f"{name}.zip"
+    label, model_class, policy, _ = METHODS[method]
+    kwargs = model_kwargs(method, quality, args.diffusion_candidates)
+    cell: dict[str, Any] = json.loads(path.read_text()) if path.exists() else {}
+    done = [c["step"] for c in cell.get("checkpoints", [])]
+    todo = [step for step in args.checkpoints if step not in done and step > max(done, default=0)]
+    if not todo:
+        return
+    if done and not model_path.exists():
+        raise SystemExit(f"{path} has checkpoints but its model {model_path} is gone: delete the cell to rerun it")
+    th.set_num_threads(args.threads)
+    if done:
+        model = model_class.load(model_path, dataset=dataset, device="cpu")
+        cell.setdefault("resumed_at", []).append(max(done))
+    else:
+        model = model_class(policy, dataset=dataset, seed=seed, device="cpu", **kwargs)
+        cell = {
+            "cell": name, "dataset": dataset_name, "method": method, "label": label, "seed": seed,
+            "policy": policy, "model_kwargs": kwargs, "n_trajectories": dataset.n_trajectories,
+            "env_id": env_id, "code": code_version(), "machine": machine_info(),
+            "command": shlex.join(["python", *sys.argv]), "checkpoints": [], "train_seconds": 0.0,
+        }  # fmt: skip
+        if cell["code"]["library_changes"]:
+            cell["code"]["allowed_dirty"] = True
+    for step in todo:
+        begin, load = time.perf_counter(), os.getloadavg()[0]
+        model.learn(step - model.num_timesteps, reset_num_timesteps=False)
+        cell["train_seconds"] += time.perf_counter() - begin
+        final = step == max(args.checkpoints)
+        fronts, protocol = evaluate_checkpoint(model, env_id, seed, final, args)
+        cell["checkpoints"].append(
+            {"step": step, "train_seconds": cell["train_seconds"], "load_average": load, "final_protocol": final,
+             "protocol": protocol, **fronts, "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        )  # fmt: skip
+        model.save(model_path)
+        write_text_atomic(path, json.dumps(cell, indent=1))
+        summary = ", ".join(f"{variant} Hv {front['hypervolume']:.4g}" for variant, front in fronts.items())
+        print(f"  {name} @ {step}: {summary} (train {cell['train_seconds']:.0f} s)", flush=True)
+
+
+# --- report ---------------------------------------------------------------------------------------------------
+
+
+def load_cells(out: Path) -> list[dict[str, Any]]:
+    """Every cell JSON in ``out/cells``."""
+    return [json.loads(path.read_text()) for path in sorted((out / "cells").glob("*.json"))]
+
+
+def main_variant(cell: dict[str, Any]) -> str:
+    """The front a method is ranked by: PRMORL's adapted one, a baseline's only one."""
+    return "adapted" if "adapted" in cell["checkpoints"][0] else "front"
+
+
+def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tuple[str, str], dict[int, list]]:
+    """(dataset, method) -> step -> [(hv, sp, eu, train_seconds) per seed]."""
+    table: dict[tuple[str, str], dict[int, list]] = {}
+    for cell in cells:
+        key = variant or main_variant(cell)
+        for point in cell["checkpoints"]:
+            if key in point:
+                front = point[key]
+                row = (front["hypervolume"], front["sparsity"], front["expected_utility"], point["train_seconds"])
+                table.setdefault((cell["dataset"], cell["method"]), {}).setdefault(point["step"], []).append(row)
+    return table
+
+
+def mean_std(values: Sequence[float], unit: float = 1.0) -> str:
+    scaled = np.asarray(values, dtype=float) / unit
+    return f"{scaled.mean():.3g}" + (f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else "") + f" (n={len(scaled)})"
+
+
+def report(args: argparse.Namespace) -> None:
+    """Write the summary markdown, the plots and ``d4morl_table.md`` from the cells."""
+    cells = load_cells(args.out)
+    datasets = sorted({cell["dataset"] for cell in cells})
+    behaviour = {name: behaviour_hv(name, args) for name in datasets}
+    lines = [
+        "# Learning curves (regenerated D4MORL-style data)",
+        "",
+        "Made by `benchmarks/learning_curves.py` from the cells in `learning_curves/cells/` (each records its "
+        "command, commit, machine and per-checkpoint protocol). Hv in the paper's units (HalfCheetah 1e6, Swimmer "
+        "1e4), mean ± std over seeds (n = seeds). PRMORL: adapted w_bc (Algorithm 2) unless the column says fixed; "
+        "intermediate checkpoints adapt at fewer preferences (see the module docstring); the last checkpoint uses "
+        "the full protocol. Train s: training wall-clock to that checkpoint (evaluation excluded), mean over seeds.",
+        "",
+        "Commits: "
+        + ", ".join(
+            sorted({c["code"]["commit"][:8] + (" (dirty)" if c["code"]["library_changes"] else "") for c in cells})
+        )
+        + ".",  # fmt: skip
+        "",
+    ]
+    for name in datasets:
+        unit = HV_UNITS[DATASETS[name][0]]
+        lines += [f"## {name}", "", f"B = {behaviour[name] / unit:.3g}, paper's B = {PAPER_HV[name]['B']}.", ""]
+        for metric, index in (("Hv", 0), ("EU", 2), ("Sp", 1)):
+            lines += [
+                f"### {metric}",
+                "",
+                "| method | step | value | train s | paper Hv |",
+                "| --- | --- | --- | --- | --- |",
+            ]
+            for variant in (None, "fixed"):
+                for (dataset, method), points in sorted(curves(cells, variant).items()):
+                    if dataset != name or (variant == "fixed" and METHODS[method][1] is not PRMORL):
+                        continue
+                    label = METHODS[method][0] + (" (w_bc fixed 0.5)" if variant else "")
+                    for step, rows in sorted(points.items()):
+                        values = [row[index] for row in rows]
+                        seconds = np.mean([row[3] for row in rows])
+                        lines.append(f"| {label} | {step} | {mean_std(values, unit if index == 0 else 1.0)} | "
+                                     f"{seconds:.0f} | {PAPER_HV[name][PAPER_COLUMN[method]]} |")  # fmt: skip
+            lines.append("")
+    write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
+    write_d4morl_table(cells, behaviour, args)
+    plot(cells, behaviour, args)
+
+
+def behaviour_hv(name: str, args: argparse.Namespace) -> float:
+    env_id, folder, quality = DATASETS[name]
+    dataset = load_d4morl_dataset(env_id, folder, quality, args.n_trajectories, args.pgmorl, args.cache_data)
+    return behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
+
+
+def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argparse.Namespace) -> None:
+    """The paper's Table 1 layout, each (dataset, method) at the largest step that all of its seeds reached."""
+    methods = [m for m in METHODS if any(c["method"] == m for c in cells)]
+    lines = [
+        "# D4MORL-style table (Hv), from the learning-curve cells",
+        "",
+        "Regenerated by `python benchmarks/learning_curves.py --report` from `learning_curves/cells/`. Each entry: "
+        "our Hv at the largest gradient-step budget that all its seeds reached (in brackets), mean ± std over "
+        "seeds (n), then the paper's value (1e6 steps, 50,000 trajectories). Our data: 1,000 regenerated "
+        "trajectories. PRMORL with adapted w_bc.",
+        "",
+        "| dataset | B ours / paper | " + " | ".join(METHODS[m][0] for m in methods) + " |",
+        "| --- " * (len(methods) + 2) + "|",
+    ]
+    table = curves(cells)
+    for name in sorted(behaviour):
+        unit = HV_UNITS[DATASETS[name][0]]
+        row = [f"{behaviour[name] / unit:.3g} / {PAPER_HV[name]['B']}"]
+        for method in methods:
+            points = table.get((name, method), {})
+            seeds = max((len(rows) for rows in points.values()), default=0)
+            full = [step for step, rows in points.items() if len(rows) == seeds]
+            if not full:
+                row.append("-")
+                continue
+            step = max(full)
+            row.append(
+                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {PAPER_HV[name][PAPER_COLUMN[method]]}"
+            )
+        lines.append(f"| {name} | " + " | ".join(row) + " |")
+    write_text_atomic(args.out.parent / "d4morl_table.md", "\n".join(lines) + "\n")
+
+
+def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argparse.Namespace) -> None:
+    """Hv against gradient steps and against training seconds, one figure per dataset."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("no plots: matplotlib is not installed (pip install 'sb3-prmorl[plot]')")
+        return
+    table = curves(cells)
+    for name in behaviour:
+        unit = HV_UNITS[DATASETS[name][0]]
+        figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+        for (dataset, method), points in sorted(table.items()):
+            if dataset != name:
+                continue
+            steps = sorted(points)
+            hv = [np.asarray([r[0] for r in points[s]]) / unit for s in steps]
+            mean, std = np.array([h.mean() for h in hv]), np.array([h.std() for h in hv])
+            seconds = [np.mean([r[3] for r in points[s]]) for s in steps]
+            for axis, x in zip(axes, (steps, seconds), strict=True):
+                (line,) = axis.plot(x, mean, marker="o", label=f"{METHODS[method][0]} (n={len(hv[-1])})")
+                axis.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+        for axis, xlabel in zip(axes, ("gradient steps", "training wall-clock (s)"), strict=True):
+            axis.axhline(behaviour[name] / unit, color="k", linestyle="--", label="B (ours)")
+            axis.axhline(PAPER_HV[name]["mse"], color="grey", linestyle=":", label="paper PRMORL MSE (1e6 steps)")
+            axis.set_xlabel(xlabel)
+        axes[0].set_ylabel(f"Hv ({unit:.0e})")
+        axes[0].legend(fontsize=7)
+        figure.suptitle(f"{name}: Hv over training (mean ± std over seeds)")
+        figure.tight_layout()
+        (args.out / "plots").mkdir(parents=True, exist_ok=True)
+        figure.savefig(args.out / "plots" / f"{name}.png", dpi=100)
+        plt.close(figure)
+
+
+# --- main -----------------------------------------------------------------------------------------------------
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--pgmorl", type=Path, help="PGMORL policies folder (to collect data not yet cached)")
+    parser.add_argument("--datasets", nargs="+", default=["halfcheetah-amateur", "swimmer-amateur"], choices=DATASETS)
+    parser.add_argument("--methods", nargs="+", default=["mse", "bcp", "morvs"], choices=METHODS)
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--checkpoints", nargs="+", type=int, default=list(DEFAULT_CHECKPOINTS))
+    parser.add_argument("--n-trajectories", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per preference")
+    parser.add_argument("--intermediate-adapt-preferences", type=int, default=21)
+    parser.add_argument("--diffusion-candidates", type=int, default=5, help="at intermediate checkpoints")
+    parser.add_argument("--diffusion-final-candidates", type=int, default=50, help="at the last checkpoint")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads per cell")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves"))
+    parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/learning_curves"), help="model files")
+    parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
+    parser.add_argument("--allow-dirty", action="store_true", help="run on a library tree with uncommitted changes")
+    parser.add_argument("--report", action="store_true", help="only rebuild the summary, plots and table")
+    args = parser.parse_args()
+    args.checkpoints = sorted(set(args.checkpoints))
+    if args.report:
+        report(args)
+        return
+    if code_version()["library_changes"] and not args.allow_dirty:
+        raise SystemExit("sb3_prmorl/ has uncommitted changes: commit them (or pass --allow-dirty)")
+    args.cache.mkdir(parents=True, exist_ok=True)
+    for dataset_name in args.datasets:
+        env_id, folder, quality = DATASETS[dataset_name]
+        dataset = load_d4morl_dataset(env_id, folder, quality, args.n_trajectories, args.pgmorl, args.cache_data)
+        for method in args.methods:
+            for seed in args.seeds:
+                name = f"{dataset_name}_{method}_s{seed}"
+                print(f"{name} ...", flush=True)
+                run_cell(name, dataset_name, method, seed, dataset, args)
+    report(args)
+
+
+if __name__ == "__main__":
+    main()
