@@ -10,15 +10,20 @@ The objectives, observations and termination are written as *batched* functions 
 one, and :mod:`sb3_prmorl.rollout` calls the very same functions on states returned by
 ``mujoco.rollout``, so both ways of stepping give bit-identical results.
 
-MuJoCo's solver warm start is disabled by default (``solver_warmstart=False``). The warm start carries
-the previous step's accelerations inside ``mjData``; batched stepping shares one ``mjData`` per thread,
-so it could not reproduce a warm-started env exactly. Without it, every step's constraint solve starts
-from the unconstrained acceleration: the same physics within the solver tolerance, and slightly faster.
+MuJoCo's solver warm start is disabled by default (``solver_warmstart=False``) in every env that the
+batched ``"mujoco"`` backend of :mod:`sb3_prmorl.rollout` can step (those whose step depends on ``qpos`` /
+``qvel`` only, :attr:`MOMujocoMixin.state_only`). The warm start carries the previous step's accelerations
+inside ``mjData``; batched stepping shares one ``mjData`` per thread, so it could not reproduce a warm-started
+env exactly. Without it, every step's constraint solve starts from the unconstrained acceleration: the same
+physics within the solver tolerance, and slightly faster. ``MO-Ant-v2`` is stepped through Gymnasium only,
+so turning the warm start off would buy it nothing and move it further from the physics PGMORL's policies were
+trained in: there it stays on by default, as in Gymnasium and PGMORL.
 
-Fidelity (``benchmarks/check_envs_vs_pgmorl.py``): rolling each PGMORL policy deterministically for one
-500-step episode reproduces ``objs.txt`` within 0.35 % / 0.05 % (run / energy, mean objective vector over
-234 policies) on ``MO-HalfCheetah-v2`` and 2.2 % / 0.6 % (174 policies) on ``MO-Swimmer-v2``, with or
-without the warm start. Hopper, Walker2d and Ant have no PGMORL policies here to check against.
+Fidelity (``benchmarks/check_envs_vs_pgmorl.py``, ``benchmarks/results/check_envs_vs_pgmorl.json``): rolling
+each PGMORL policy deterministically for one 500-step episode reproduces ``objs.txt`` within 0.35 % / 0.05 %
+(run / energy, mean objective vector over 234 policies) on ``MO-HalfCheetah-v2`` and 2.2 % / 0.6 %
+(174 policies) on ``MO-Swimmer-v2``, with or without the warm start. Hopper, Walker2d and Ant have no PGMORL
+policies here to check against.
 
 The reward space is ``env.unwrapped.reward_space`` (or ``env.get_wrapper_attr("reward_space")``):
 Gymnasium 1.x wrappers do not forward attributes.
@@ -336,7 +341,8 @@ class MOAntEnv(MOMujocoMixin, AntEnv):
 
     :param reset_noise_scale: scale of the initial-state noise (D4MORL: 1e-3)
     :param actuator_gear: gear of every actuator (PGMORL's model file: 100; v5: 150)
-    :param solver_warmstart: keep MuJoCo's solver warm start (see :mod:`sb3_prmorl.envs.mujoco_mo`)
+    :param solver_warmstart: keep MuJoCo's solver warm start; on by default here, unlike the envs that the
+        batched backend steps (see :mod:`sb3_prmorl.envs.mujoco_mo`)
     :param kwargs: further ``Ant-v5`` arguments
     """
 
@@ -348,7 +354,7 @@ class MOAntEnv(MOMujocoMixin, AntEnv):
         self,
         reset_noise_scale: float = D4MORL_RESET_NOISE,
         actuator_gear: float = 100.0,
-        solver_warmstart: bool = False,
+        solver_warmstart: bool = True,
         **kwargs: Any,
     ) -> None:
         kwargs.setdefault("include_cfrc_ext_in_observation", False)
