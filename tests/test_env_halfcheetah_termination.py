@@ -32,3 +32,11 @@ def test_keeps_going_below_50_degrees() -> None:
 def test_truncates_at_500_steps() -> None:
     env = gymnasium.make("MO-HalfCheetah-v2")
     assert env.spec.max_episode_steps == 500
+    env.reset(seed=0)
+    ends = []
+    for _ in range(500):
+        _, _, terminated, truncated, _ = env.step(np.zeros(6, dtype=np.float32))
+        ends.append((terminated, truncated))
+    # Standing still never tips the cheetah over: only the time limit ends the episode, at step 500 exactly.
+    assert ends[:-1] == [(False, False)] * 499
+    assert ends[-1] == (False, True)
