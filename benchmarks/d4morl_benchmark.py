@@ -711,7 +711,7 @@ def main() -> None:
     parser.add_argument("--methods", nargs="+", choices=list(METHODS), default=list(METHODS))
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache"), help="dataset cache folder")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/d4morl"), help="cell files and plots")
-    parser.add_argument("--table", type=Path, default=Path("benchmarks/results/d4morl_table.md"))
+    parser.add_argument("--table", type=Path, default=Path("benchmarks/results/d4morl/table.md"))
     add_common_arguments(parser, steps=DEFAULT_STEPS, n_trajectories=DEFAULT_TRAJECTORIES)
     args = parser.parse_args()
 
