@@ -313,10 +313,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.func(args)
-    except CommandError as error:
+    except (CommandError, ValueError) as error:
         print(f"sb3-prmorl {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except OSError as error:  # a file that cannot be read or written: the user's to fix, not a bug
+        print(f"sb3-prmorl {args.command}: error: {_os_error_text(error)}", file=sys.stderr)
+        return 2
     return 0
+
+
+def _os_error_text(error: OSError) -> str:
+    """``FILE: problem`` for an OS error, without the errno prefix."""
+    problem = error.strerror or str(error)
+    return f"{error.filename}: {problem}" if error.filename else problem
 
 
 if __name__ == "__main__":

@@ -6,13 +6,17 @@ PRMORL and the baselines share it, so that every method trains on the same data 
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import math
 import os
 import pathlib
+import pickle
+import re
 import time
 import zipfile
+import zlib
 from collections import deque
 from typing import Any, ClassVar, TypeVar
 
@@ -27,6 +31,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 
 from sb3_prmorl.buffers import OfflineMOBuffer
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.data.safe_pickle import UnsafePickleError, loads_pickle, model_global
 from sb3_prmorl.preferences import check_preferences
 
 SelfOfflineMOAlgorithm = TypeVar("SelfOfflineMOAlgorithm", bound="OfflineMOAlgorithm")
@@ -448,27 +453,37 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         custom_objects: dict[str, Any] | None = None,
         print_system_info: bool = False,
         force_reset: bool = True,
+        allow_pickle: bool = False,
         **kwargs: Any,
     ) -> SelfOfflineMOAlgorithm:
         """
         Load a model saved by :meth:`save`; the dataset is not in the file, so pass ``dataset`` to go on training.
 
-        :param path: the zip file
+        Nothing in the file is run: the pickled attributes are read with a restricted unpickler that resolves only
+        what this project saves (numbers, arrays, spaces, schedules, optimiser classes, this package's classes;
+        see :func:`sb3_prmorl.data.safe_pickle.model_global`) and the tensors with ``torch.load(weights_only=True)``.
+
+        :param path: the zip file (``.zip`` may be left out), or an open binary file
         :param env: an environment to attach (its spaces are checked)
         :param device: where to put the networks
         :param dataset: training data to attach (its spaces are checked; the saved state statistics are kept)
-        :param custom_objects: SB3's replacements for objects that cannot be deserialised
+        :param custom_objects: SB3's replacements for saved attributes (these are not read from the file)
         :param print_system_info: print the system info stored in the file
         :param force_reset: SB3's flag, kept for compatibility
+        :param allow_pickle: unpickle the saved attributes with SB3's cloudpickle, which runs whatever the file
+            names: **unsafe for files you do not trust**; needed only for attributes outside the allow-list (a
+            policy class or schedule defined in a script, for example)
         :param kwargs: attributes to change on the loaded model
-        :raises ValueError: when the file is not a model of this class
+        :raises FileNotFoundError: when there is no such file
+        :raises ValueError: naming the file and the problem when it is not a model of this class, was saved by a
+            newer version, is corrupt, or names a global outside the allow-list (then also the entry and the global)
         """
-        cls._check_model_file(path)
+        source, decoded = cls._read_model_file(path, allow_pickle)
         model = super().load(
-            path,
+            source,
             env=env,
             device=device,
-            custom_objects=custom_objects,
+            custom_objects={**decoded, **(custom_objects or {})},
             print_system_info=print_system_info,
             force_reset=force_reset,
             **kwargs,
@@ -483,29 +498,99 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         """Set what a model file of an older ``format_version`` does not hold (subclasses know their changes)."""
 
     @classmethod
-    def _check_model_file(cls, path: str | pathlib.Path | io.BufferedIOBase) -> None:
-        if not isinstance(path, (str, pathlib.Path)):
-            return
-        file = pathlib.Path(path)
-        if not file.exists() and file.with_suffix(".zip").exists():
-            file = file.with_suffix(".zip")
-        if not file.exists():
-            raise FileNotFoundError(f"{path}: no such model file")
-        if not zipfile.is_zipfile(file):
-            raise ValueError(f"{file} is not an sb3-prmorl model: not a zip file")
-        with zipfile.ZipFile(file) as archive:
-            if "data" not in archive.namelist():
-                raise ValueError(f"{file} is not an sb3-prmorl model: it has no 'data' entry")
-            data = json.loads(archive.read("data"))
+    def _read_model_file(
+        cls, path: str | pathlib.Path | io.BufferedIOBase, allow_pickle: bool = False
+    ) -> tuple[pathlib.Path | io.BytesIO, dict[str, Any]]:
+        """
+        Check that ``path`` is a model file of this class and version, and read what SB3 would unpickle.
+
+        :return: what to give SB3's loader (the path, or the bytes of an open file) and the saved attributes
+            decoded with the restricted unpickler (empty with ``allow_pickle``), to pass as its ``custom_objects``
+        :raises FileNotFoundError: when there is no such file
+        :raises ValueError: naming the file, the entry and the problem
+        """
+        if isinstance(path, (str, pathlib.Path)):
+            file = pathlib.Path(path)
+            if not file.exists() and file.with_suffix(".zip").exists():
+                file = file.with_suffix(".zip")
+            if file.is_dir():
+                raise ValueError(f"{file}: is a directory, not a model file")
+            if not file.exists():
+                raise FileNotFoundError(f"{path}: no such model file")
+            name, content = str(file), file.read_bytes()
+            source: pathlib.Path | io.BytesIO = file
+        else:
+            name, content = getattr(path, "name", "<model file>"), path.read()
+            source = io.BytesIO(content)
+        if not zipfile.is_zipfile(io.BytesIO(content)):
+            raise ValueError(f"{name} is not an sb3-prmorl model: not a zip file (or a truncated one)")
+        try:
+            with zipfile.ZipFile(io.BytesIO(content)) as archive:
+                if "data" not in archive.namelist():
+                    raise ValueError(f"{name} is not an sb3-prmorl model: it has no 'data' entry")
+                data = json.loads(archive.read("data"))
+                if not isinstance(data, dict):
+                    raise ValueError(f"{name}: its 'data' entry is not a JSON object")
+                cls._check_model_data(name, data)
+                if allow_pickle:
+                    return source, {}
+                for entry in archive.namelist():
+                    if entry.endswith(".pth"):
+                        _check_tensor_entry(name, entry, archive.read(entry))
+        except (zipfile.BadZipFile, zlib.error, EOFError) as error:
+            raise ValueError(f"{name}: the model file is corrupt ({error})") from error
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+            raise ValueError(f"{name}: its 'data' entry is not valid JSON ({error})") from error
+        return source, {key: _decode_attribute(name, key, value) for key, value in data.items() if _is_pickled(value)}
+
+    @classmethod
+    def _check_model_data(cls, name: str, data: dict[str, Any]) -> None:
+        """Refuse the saved attributes of another library, another class or a newer version."""
         if "prmorl_format_version" not in data:
-            raise ValueError(f"{file} is not an sb3-prmorl model (an SB3 model of another algorithm?)")
+            raise ValueError(f"{name} is not an sb3-prmorl model (an SB3 model of another algorithm?)")
         saved_class = data.get("algorithm_name")
         if saved_class != cls.__name__:
             raise ValueError(
-                f"{file} holds a {saved_class} model, not a {cls.__name__} one: load it with {saved_class}.load"
+                f"{name} holds a {saved_class} model, not a {cls.__name__} one: load it with {saved_class}.load"
             )
-        if data["prmorl_format_version"] > MODEL_FORMAT_VERSION:
+        version = data["prmorl_format_version"]
+        if not isinstance(version, int) or version > MODEL_FORMAT_VERSION:
             raise ValueError(
-                f"{file} was saved by a newer sb3-prmorl (model format {data['prmorl_format_version']}, "
-                f"this version reads up to {MODEL_FORMAT_VERSION})"
+                f"{name} was saved by a newer sb3-prmorl (model format {version}, this version reads up to "
+                f"{MODEL_FORMAT_VERSION})"
             )
+
+
+def _is_pickled(value: Any) -> bool:
+    """Whether a value of SB3's ``data`` JSON is a pickled attribute (``{":serialized:": base64, ...}``)."""
+    return isinstance(value, dict) and ":serialized:" in value
+
+
+def _decode_attribute(name: str, key: str, value: dict[str, Any]) -> Any:
+    """Unpickle one saved attribute with the restricted unpickler."""
+    where = f"{name}, entry 'data', attribute '{key}'"
+    try:
+        blob = base64.b64decode(value[":serialized:"].encode(), validate=True)
+    except (AttributeError, ValueError) as error:
+        raise ValueError(f"{where}: not base64 text ({error})") from error
+    try:
+        return loads_pickle(blob, source=where, allowed=model_global)
+    except UnsafePickleError as error:
+        raise UnsafePickleError(f"{error}. Only for a file you trust: load(..., allow_pickle=True)") from None
+    except pickle.UnpicklingError as error:
+        raise ValueError(str(error)) from error
+
+
+def _check_tensor_entry(name: str, entry: str, content: bytes) -> None:
+    """Check that a ``.pth`` entry holds only tensors and plain containers (``torch.load(weights_only=True)``)."""
+    try:
+        th.load(io.BytesIO(content), map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:
+        refused = re.search(r"GLOBAL ([\w.]+)", str(error))
+        what = f"the global '{refused[1]}'" if refused else "its content"
+        raise UnsafePickleError(
+            f"{name}, entry '{entry}': refusing to load {what}: a tensor entry holds only tensors and plain "
+            f"containers; nothing was run"
+        ) from None
+    except (RuntimeError, EOFError) as error:
+        raise ValueError(f"{name}, entry '{entry}': not a readable torch file ({error})") from error

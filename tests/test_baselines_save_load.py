@@ -7,6 +7,7 @@ import torch as th
 from sb3_prmorl import PRMORL
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from tests._baseline_helpers import BASELINE_SETTINGS, make_baseline
+from tests._core_helpers import assert_same_predictions
 
 
 @pytest.mark.parametrize("name", list(BASELINE_SETTINGS))
@@ -18,12 +19,7 @@ def test_same_predictions_after_load(name, tmp_path):
     loaded = cls.load(tmp_path / "model.zip")
     observations = model.dataset.observations[:16]
     preferences = np.random.default_rng(0).dirichlet(np.ones(2), size=16)
-    for deterministic in (True, False):
-        th.manual_seed(5)
-        expected, _ = model.predict(observations, preferences, deterministic=deterministic)
-        th.manual_seed(5)
-        actual, _ = loaded.predict(observations, preferences, deterministic=deterministic)
-        np.testing.assert_array_equal(actual, expected)
+    assert_same_predictions(model, loaded, observations, preferences)
     saved_state, loaded_state = model.policy.state_dict(), loaded.policy.state_dict()
     assert saved_state.keys() == loaded_state.keys()
     for key, value in saved_state.items():

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from sb3_prmorl import MODataset
+from sb3_prmorl import PRMORL, MODataset
 from sb3_prmorl.cli import main
 from sb3_prmorl.data.hdf5 import save_dataset
 from sb3_prmorl.rollout import run_episodes
@@ -39,7 +39,14 @@ def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
     adapted = tmp_path / "adapted.zip"
     adapt = ["adapt", str(run / "model.zip"), "--iterations", "1", "--trajectories", "2", "--divisions", "2"]
     assert main(["--no-progress", *adapt, "--max-steps", "15", "--output", str(adapted)]) == 0
-    assert adapted.exists()
+    # The file holds the weights just adapted at the 3 preferences, beside train --evaluate's 2 others.
+    printed = capsys.readouterr().out.splitlines()[-1]
+    table = PRMORL.load(adapted).bc_weights
+    new = np.all(np.isclose(table.preferences[:, None], [[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]]), axis=2).any(axis=1)
+    assert len(table.weights) == 5 and new.sum() == 3, table.preferences
+    weights = table.weights[new]
+    assert f"min {weights.min():.3f}, mean {weights.mean():.3f}, max {weights.max():.3f}" in printed, printed
+    assert PRMORL.load(run / "model.zip").bc_weights.weights.shape == (4,)
     assert main(["plot", str(run / "front.json"), "--dataset", dataset_file, "--output", str(tmp_path / "p.png")]) == 0
     assert (tmp_path / "p.png").stat().st_size > 0
 
@@ -50,11 +57,15 @@ def test_info(dataset_file, capsys):
     assert summary["n_trajectories"] == 6 and summary["behaviour_front_hypervolume"] > 0
 
 
-def test_bad_inputs_are_reported(tmp_path, capsys):
+def test_bad_inputs_are_reported(dataset_file, tmp_path, capsys):
     assert main(["info", str(tmp_path / "missing.h5")]) == 2
     assert "missing.h5" in capsys.readouterr().err
     (tmp_path / "bad.zip").write_text("nope")
     assert main(["evaluate", str(tmp_path / "bad.zip")]) == 2
     assert "not an sb3-prmorl model" in capsys.readouterr().err
+    (tmp_path / "a_file").write_text("")
+    assert main(["train", "--dataset", dataset_file, "--steps", "1", "--output", str(tmp_path / "a_file" / "run")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("sb3-prmorl train: error: ") and "a_file" in error and "\n" not in error, error
     with pytest.raises(SystemExit):
         main(["train", "--policy", "transformer"])

@@ -9,7 +9,7 @@ import torch as th
 from stable_baselines3 import TD3
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from tests._core_helpers import assert_same_predictions, small_policy_kwargs, tradeoff_dataset
 
 
 @pytest.mark.parametrize("policy", ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy"])
@@ -21,12 +21,7 @@ def test_same_predictions_after_load(policy, tmp_path):
     loaded = PRMORL.load(tmp_path / "model.zip")
     observations = dataset.observations[:16]
     preferences = np.random.default_rng(0).dirichlet(np.ones(2), size=16)
-    for deterministic in (True, False):
-        th.manual_seed(5)
-        expected, _ = model.predict(observations, preferences, deterministic=deterministic)
-        th.manual_seed(5)
-        actual, _ = loaded.predict(observations, preferences, deterministic=deterministic)
-        np.testing.assert_array_equal(actual, expected)
+    assert_same_predictions(model, loaded, observations, preferences)
     for name in ("obs_mean", "obs_std"):
         np.testing.assert_array_equal(getattr(loaded.policy, name).numpy(), getattr(model.policy, name).numpy())
     saved = json.loads(zipfile.ZipFile(tmp_path / "model.zip").read("data"))

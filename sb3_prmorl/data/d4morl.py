@@ -14,6 +14,7 @@ carry an explicit ``timeouts`` key (PEDA ignores unknown keys), which the loader
 from __future__ import annotations
 
 import os
+import pickle
 import re
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,7 @@ import numpy as np
 
 from sb3_prmorl._io import atomic_path
 from sb3_prmorl.data.dataset import DatasetError, MODataset
-from sb3_prmorl.data.safe_pickle import load_pickle
+from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_pickle
 
 __all__ = ["D4MORL_MAX_EPISODE_STEPS", "env_id_from_d4morl_name", "load_d4morl", "save_d4morl"]
 
@@ -57,9 +58,19 @@ def load_d4morl(
         terminal is read as a timeout (see the module docstring)
     :param n_objectives: the number of objectives expected (the environment's), if known
     :raises DatasetError: naming the file, the trajectory, the key and the problem
+    :raises UnsafePickleError: naming the file and a global outside the allow-list (a ``ValueError`` too)
     """
     source = os.fspath(path)
-    data = load_pickle(path)
+    if os.path.isdir(path):
+        raise DatasetError(f"{source}: is a directory, not a D4MORL pickle")
+    if not os.path.exists(path):
+        raise DatasetError(f"{source}: no such file")
+    try:
+        data = load_pickle(path)
+    except UnsafePickleError:
+        raise
+    except pickle.UnpicklingError as error:  # truncated or not a pickle at all
+        raise DatasetError(str(error)) from error
     if isinstance(data, dict) and "trajectories" in data:
         data = data["trajectories"]
     if not isinstance(data, list | tuple):
@@ -84,20 +95,31 @@ def _from_peda(trajectory: dict[str, Any], index: int, source: str, max_episode_
     for key in _REQUIRED:
         if key not in trajectory:
             raise DatasetError(f"{source}: trajectory {index} has no key '{key}'")
+
+    def array(key: str) -> np.ndarray:
+        value = np.asarray(trajectory[key])
+        if value.ndim == 0 or value.dtype.kind not in "biuf":
+            raise DatasetError(
+                f"{source}: trajectory {index}: '{key}' must be a numeric array with one row per step, got "
+                f"{type(trajectory[key]).__name__} of dtype {value.dtype} and shape {value.shape}"
+            )
+        return value
+
     if "raw_rewards" in trajectory:
-        rewards = np.asarray(trajectory["raw_rewards"])
+        rewards = array("raw_rewards")
     elif "rewards" in trajectory and np.ndim(trajectory["rewards"]) == 2:
-        rewards = np.asarray(trajectory["rewards"])
+        rewards = array("rewards")
     else:
         raise DatasetError(f"{source}: trajectory {index} has no key 'raw_rewards' (the vector rewards)")
-    length = len(trajectory["observations"])
-    terminals = np.asarray(trajectory["terminals"]).astype(bool).reshape(-1).copy()
+    observations = array("observations")
+    length = len(observations)
+    terminals = array("terminals").astype(bool).reshape(-1).copy()
     if len(terminals) != length:
         raise DatasetError(
             f"{source}: trajectory {index}: 'terminals' has {len(terminals)} steps, 'observations' has {length}"
         )
     if "timeouts" in trajectory:
-        timeouts = np.asarray(trajectory["timeouts"]).astype(bool).reshape(-1).copy()
+        timeouts = array("timeouts").astype(bool).reshape(-1).copy()
         if len(timeouts) != length:
             raise DatasetError(
                 f"{source}: trajectory {index}: 'timeouts' has {len(timeouts)} steps, 'observations' has {length}"
@@ -110,15 +132,15 @@ def _from_peda(trajectory: dict[str, Any], index: int, source: str, max_episode_
             # gym 0.21's TimeLimit marked the cut as done (see the module docstring).
             terminals[-1], timeouts[-1] = False, True
     converted = {
-        "observations": np.asarray(trajectory["observations"]),
-        "next_observations": np.asarray(trajectory["next_observations"]),
-        "actions": np.asarray(trajectory["actions"]),
+        "observations": observations,
+        "next_observations": array("next_observations"),
+        "actions": array("actions"),
         "rewards": rewards,
         "terminals": terminals,
         "timeouts": timeouts,
     }
     if "preference" in trajectory:
-        converted["preference"] = np.asarray(trajectory["preference"])
+        converted["preference"] = array("preference")
     return converted
 
 
@@ -140,8 +162,6 @@ def save_d4morl(
     :param protocol: the pickle protocol (4 is readable by every Python 3 that PEDA runs on)
     :return: the path written
     """
-    import pickle
-
     dataset.validate(source=f"dataset to write to {os.fspath(path)}")
     preferences = (
         dataset.behaviour_preferences

@@ -33,7 +33,7 @@ import numpy as np
 
 from sb3_prmorl._io import atomic_path
 from sb3_prmorl.data.dataset import DatasetError, MODataset
-from sb3_prmorl.data.hdf5 import attr_text, compression_options, metadata_to_json, open_hdf5
+from sb3_prmorl.data.hdf5 import attr_text, compression_options, metadata_to_json, open_hdf5, read_array
 from sb3_prmorl.envs.mujoco_mo import mosb_objectives
 
 __all__ = [
@@ -118,7 +118,11 @@ def load_d4rl(
         for key in D4RL_KEYS:
             if key not in file:
                 raise DatasetError(f"{source}: missing key '{key}' (a D4RL-style file holds {', '.join(D4RL_KEYS)})")
-        arrays = {key: file[key][()] for key in (*D4RL_KEYS, "next_observations", "infos/next_qpos") if key in file}
+        arrays = {
+            key: read_array(file, key, source)
+            for key in (*D4RL_KEYS, "next_observations", "infos/next_qpos")
+            if key in file
+        }
         attrs = {key: attr_text(value) for key, value in file.attrs.items()}
     env_id = env_id or attrs.get("env_id") or None
     if dt is None:

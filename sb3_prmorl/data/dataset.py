@@ -98,7 +98,10 @@ class MODataset:
         lengths = np.array([len(t["observations"]) for t in trajectories], dtype=np.int64)
 
         def stack(key: str) -> np.ndarray:
-            return np.concatenate([np.asarray(t[key]) for t in trajectories], axis=0)
+            try:
+                return np.concatenate([np.asarray(t[key]) for t in trajectories], axis=0)
+            except (TypeError, ValueError) as error:  # ragged widths, scalars, objects...
+                raise DatasetError(f"{source}: '{key}' cannot be joined into one array ({error})") from error
 
         terminals = stack("terminals").astype(bool).reshape(-1)
         if all("timeouts" in t for t in trajectories):

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,7 @@ __all__ = [
     "load_hdf5",
     "metadata_to_json",
     "open_hdf5",
+    "read_array",
     "save_dataset",
 ]
 
@@ -131,7 +133,7 @@ def load_hdf5(path: str | os.PathLike[str], n_objectives: int | None = None) -> 
             raise DatasetError(f"{source}: attribute 'next_observations_layout' is {layout!r}, not 'full' or 'shifted'")
         if next_key not in file:
             raise DatasetError(f"{source}: missing key '{next_key}'")
-        arrays = {key: file[key][()] for key in (*_REQUIRED, *_OPTIONAL, next_key) if key in file}
+        arrays = {key: read_array(file, key, source) for key in (*_REQUIRED, *_OPTIONAL, next_key) if key in file}
         env_id = attr_text(file.attrs.get("env_id", "")) or None
         try:
             metadata = json.loads(attr_text(file.attrs.get("metadata", "{}")))
@@ -213,12 +215,41 @@ def open_hdf5(path: str | os.PathLike[str]) -> h5py.File:
     Open an HDF5 file for reading.
 
     :param path: the file
-    :raises DatasetError: naming the file when it is missing or not HDF5
+    :raises DatasetError: naming the file when it is missing, a directory, truncated or not HDF5
     """
+    source = os.fspath(path)
+    if os.path.isdir(path):
+        raise DatasetError(f"{source}: is a directory, not an HDF5 file")
+    if not os.path.exists(path):
+        raise DatasetError(f"{source}: no such file")
     try:
         return h5py.File(path, "r")
     except OSError as error:
-        raise DatasetError(f"{os.fspath(path)}: not a readable HDF5 file ({error})") from error
+        truncated = re.search(r"truncated file: eof = (\d+).*stored_eof = (\d+)", str(error))
+        if truncated:
+            raise DatasetError(
+                f"{source}: the HDF5 file is truncated (it has {truncated[1]} of its {truncated[2]} bytes); "
+                f"copy or download it again"
+            ) from error
+        raise DatasetError(f"{source}: not a readable HDF5 file ({error})") from error
+
+
+def read_array(file: h5py.File, key: str, source: str) -> np.ndarray:
+    """
+    Read one array of an open HDF5 file whole.
+
+    Corrupt compressed data show only here, when a chunk fails to decompress (h5py: "filter returned failure
+    during read"), not when the file is opened.
+
+    :param file: the open file
+    :param key: the array's path in the file
+    :param source: the file's name for error messages
+    :raises DatasetError: naming the file and the key when the data cannot be read
+    """
+    try:
+        return file[key][()]
+    except OSError as error:
+        raise DatasetError(f"{source}: key '{key}' cannot be read, the file is corrupt ({error})") from error
 
 
 def attr_text(value: Any) -> str:

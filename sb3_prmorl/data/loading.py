@@ -5,12 +5,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import h5py
-
 from sb3_prmorl.data.d4morl import load_d4morl
 from sb3_prmorl.data.d4rl import D4RL_KEYS, load_d4rl
 from sb3_prmorl.data.dataset import DatasetError, MODataset
-from sb3_prmorl.data.hdf5 import FORMAT_NAME, attr_text, load_hdf5
+from sb3_prmorl.data.hdf5 import FORMAT_NAME, attr_text, load_hdf5, open_hdf5
 from sb3_prmorl.data.minari import load_minari
 
 __all__ = [
@@ -53,15 +51,17 @@ def detect_format(path: str | os.PathLike[str]) -> str:
 
     :param path: the file
     :return: ``"sb3-prmorl"`` (this project's HDF5), ``"d4rl"`` (D4RL-style HDF5) or ``"d4morl"`` (PEDA pickle)
-    :raises DatasetError: naming the file when it is missing or of none of these formats
+    :raises DatasetError: naming the file when it is missing, a directory, unreadable or of none of these formats
     """
     source = os.fspath(path)
+    if os.path.isdir(path):
+        raise DatasetError(f"{source}: is a directory, not a dataset file")
     if not os.path.isfile(path):
         raise DatasetError(f"{source}: no such file")
     with open(path, "rb") as file:
         head = file.read(8)
     if head == _HDF5_SIGNATURE:
-        with h5py.File(path, "r") as file:
+        with open_hdf5(path) as file:
             if attr_text(file.attrs.get("format", "")) == FORMAT_NAME:
                 return FORMAT_NAME
             if all(key in file for key in D4RL_KEYS):

@@ -1,0 +1,78 @@
+"""Every kind of model this project saves loads without cloudpickle and with weights-only tensors, unchanged."""
+
+from __future__ import annotations
+
+import cloudpickle
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_prmorl import PRMORL, BCWeightTable
+from sb3_prmorl.data.safe_pickle import load_policy
+from tests._baseline_helpers import BASELINE_SETTINGS, make_baseline
+from tests._core_helpers import assert_same_predictions, small_policy_kwargs, tradeoff_dataset
+
+KINDS = ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy", "MSEPolicy adapted", *BASELINE_SETTINGS]
+
+
+def make_model(kind: str):
+    if kind in BASELINE_SETTINGS:
+        return make_baseline(kind, n_trajectories=100)
+    policy = kind.split()[0]
+    model = PRMORL(
+        policy, dataset=tradeoff_dataset(100), batch_size=32, seed=0, policy_kwargs=small_policy_kwargs(policy)
+    )
+    if kind.endswith("adapted"):
+        model.bc_weights = BCWeightTable([[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]], [0.3, 0.6, 0.9], {"method": "test"})
+    return model
+
+
+@pytest.fixture
+def no_code_from_files(monkeypatch):
+    """Fail on any cloudpickle load, and on any torch.load that is not weights-only; count the torch loads."""
+    torch_loads = []
+    original_load = th.load
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("cloudpickle.loads was called while loading a model")
+
+    def weights_only_load(*args, **kwargs):
+        assert kwargs.get("weights_only") is True, kwargs
+        torch_loads.append(kwargs)
+        return original_load(*args, **kwargs)
+
+    monkeypatch.setattr(cloudpickle, "loads", refuse)
+    monkeypatch.setattr(th, "load", weights_only_load)
+    return torch_loads
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_loads_with_identical_predictions(kind, tmp_path, no_code_from_files):
+    model = make_model(kind)
+    model.learn(5)
+    model.save(tmp_path / "model.zip")
+    loaded = type(model).load(tmp_path / "model.zip")
+    assert no_code_from_files, "the tensors should have been read with torch.load(weights_only=True)"
+    observations = model.dataset.observations[:8]
+    preferences = np.random.default_rng(0).dirichlet(np.ones(2), size=8)
+    assert_same_predictions(model, loaded, observations, preferences)
+    if model.bc_weights is None:
+        assert loaded.bc_weights is None
+    else:
+        np.testing.assert_array_equal(loaded.bc_weights.preferences, model.bc_weights.preferences)
+        np.testing.assert_array_equal(loaded.bc_weights.weights, model.bc_weights.weights)
+        assert loaded.bc_weights.metadata == {"method": "test"}
+    assert loaded.observation_space == model.observation_space and loaded.action_space == model.action_space
+    assert loaded.lr_schedule(1.0) == model.lr_schedule(1.0)
+
+
+@pytest.mark.parametrize("kind", ["MSEPolicy", "DiffusionPolicy", "MOCQL"])
+def test_policy_file_round_trips(kind, tmp_path, monkeypatch):
+    monkeypatch.setattr(cloudpickle, "loads", lambda *args, **kwargs: pytest.fail("cloudpickle.loads called"))
+    policy = make_model(kind).policy
+    policy.save(tmp_path / "policy.pt")
+    loaded = load_policy(type(policy), tmp_path / "policy.pt", device="cpu")
+    assert type(loaded) is type(policy)
+    assert loaded.state_dict().keys() == policy.state_dict().keys()
+    for name, tensor in policy.state_dict().items():
+        assert th.equal(loaded.state_dict()[name], tensor), name
