@@ -17,6 +17,7 @@ from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
 from sb3_prmorl.preferences import evaluation_preferences
 from sb3_prmorl.prmorl import PRMORL
+from sb3_prmorl.threads import configure_torch_threads
 
 POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}
 
@@ -145,7 +146,10 @@ def cmd_train(args: argparse.Namespace) -> None:
     )
     formats = ["csv"] + (["stdout"] if args.verbose else [])
     model.set_logger(configure(str(output), formats))
-    print(f"training {args.policy} on {dataset} for {args.steps} gradient steps")
+    print(
+        f"training {args.policy} on {dataset} for {args.steps} gradient steps, {args.torch_threads[0]} torch "
+        f"thread(s) ({args.torch_threads[1]})"
+    )
     started = time.perf_counter()
     model.learn(args.steps, log_interval=args.log_interval, progress_bar=args.progress)
     elapsed = time.perf_counter() - started
@@ -231,6 +235,14 @@ def cmd_plot(args: argparse.Namespace) -> None:
     print(f"wrote {args.output}")
 
 
+def _add_threads_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--threads",
+        type=int,
+        help="torch threads (default: OMP_NUM_THREADS if set, else the CPUs that the load average leaves free)",
+    )
+
+
 def _add_evaluation_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", help="Gymnasium env id (default: the model's or dataset's)")
     parser.add_argument("--episodes", type=int, default=5, help="episodes per preference (default 5)")
@@ -265,6 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--output", default="runs/prmorl", help="folder for model.zip, progress.csv, front.json/png")
     train.add_argument("--evaluate", action="store_true", help="evaluate the front after training")
     _add_evaluation_arguments(train)
+    _add_threads_argument(train)
     train.set_defaults(func=cmd_train)
 
     evaluate = commands.add_parser("evaluate", help="evaluate a saved model's Pareto front")
@@ -273,6 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--seed", type=int, default=0)
     evaluate.add_argument("--output", help="folder for front.json and front.png")
     _add_evaluation_arguments(evaluate)
+    _add_threads_argument(evaluate)
     evaluate.set_defaults(func=cmd_evaluate)
 
     adapt = commands.add_parser("adapt", help="adapt w_bc per preference (Algorithm 2) and save the model")
@@ -285,6 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     adapt.add_argument("--max-steps", type=int)
     adapt.add_argument("--seed", type=int, default=0)
     adapt.add_argument("--output", help="where to save the adapted model (default: overwrite MODEL)")
+    _add_threads_argument(adapt)
     adapt.set_defaults(func=cmd_adapt)
 
     collect = commands.add_parser("collect", help="regenerate a D4MORL-style dataset from PGMORL policies")
@@ -294,6 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--n-trajectories", type=int, default=1000)
     collect.add_argument("--seed", type=int, default=0)
     collect.add_argument("--output", required=True, help="the .h5 file to write")
+    _add_threads_argument(collect)
     collect.set_defaults(func=cmd_collect)
 
     info = commands.add_parser("info", help="summarise a dataset")
@@ -312,6 +328,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     args = build_parser().parse_args(argv)
     try:
+        if hasattr(args, "threads"):
+            args.torch_threads = configure_torch_threads(args.threads)
         args.func(args)
     except (CommandError, ValueError) as error:
         print(f"sb3-prmorl {args.command}: error: {error}", file=sys.stderr)
