@@ -1,9 +1,11 @@
-"""MO-CQL on the trade-off task: its action rises with w1 and beats the behaviour's utility at both ends."""
+"""MO-CQL on the trade-off task: its action rises with w1, beats the behaviour's utility at both ends, and its
+front, evaluated by rollout, is ordered by preference."""
 
 import numpy as np
 
+from sb3_prmorl.evaluation import evaluate_pareto_front
 from tests._baseline_helpers import make_baseline, preference_sweep
-from tests._core_helpers import tradeoff_rewards
+from tests._core_helpers import TRADEOFF_ENV_ID, tradeoff_rewards
 
 
 def test_mocql_moves_with_the_preference_and_beats_behaviour():
@@ -20,3 +22,6 @@ def test_mocql_moves_with_the_preference_and_beats_behaviour():
         assert utilities[end] > behaviour_utility[near].mean(), (utilities[end], behaviour_utility[near].mean())
     stochastic = model.predict(observations, preferences, deterministic=False)[0]
     assert np.all(np.abs(stochastic) <= 1) and not np.allclose(stochastic.reshape(-1), actions)
+    # The front through the batched rollout: objective 1 (served by a = 1) rises with w1, objective 2 falls.
+    front = evaluate_pareto_front(model, TRADEOFF_ENV_ID, preferences[::5], n_episodes=2).mean_returns
+    assert np.all(np.diff(front[:, 0]) > 0) and np.all(np.diff(front[:, 1]) < 0), front

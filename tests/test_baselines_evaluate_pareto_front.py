@@ -40,7 +40,10 @@ def test_evaluate_pareto_front_runs_each_baseline(name):
     result = evaluate_pareto_front(model, preferences=preferences, n_episodes=2)
     assert result.episode_returns.shape == (3, 2, 2)
     assert np.all(np.isfinite(result.mean_returns))
+    # The imitators follow the behaviour of the target preference: objective 1's return rises with w1. MO-CQL
+    # maximises w . Q instead, and here the objectives do not conflict (each rewards its own action dimension, so
+    # a = (1, 1) is best wherever both weights are positive): its front need not be ordered in this env. It is
+    # checked for order on the trade-off task instead (test_baseline_mocql_beats_behaviour.py).
     if name != "MOCQL":
-        # The imitators follow the behaviour of the target preference: objective 1's return rises with w1.
         first = result.mean_returns[:, 0]
         assert first[0] < first[1] < first[2] and first[2] - first[0] > TOY_HORIZON, result.mean_returns
