@@ -331,7 +331,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if hasattr(args, "threads"):
             args.torch_threads = configure_torch_threads(args.threads)
         args.func(args)
-    except (CommandError, ValueError) as error:
+    except (CommandError, ValueError, ImportError) as error:  # ImportError: an optional extra that is missing
         print(f"sb3-prmorl {args.command}: error: {error}", file=sys.stderr)
         return 2
     except OSError as error:  # a file that cannot be read or written: the user's to fix, not a bug

@@ -1,6 +1,8 @@
 """The command line: info, train --evaluate, evaluate, adapt and plot run end to end; bad input is one clear line."""
 
+import importlib.util
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -8,9 +10,11 @@ import pytest
 from sb3_prmorl import PRMORL, MODataset
 from sb3_prmorl.cli import main
 from sb3_prmorl.data.hdf5 import save_dataset
+from sb3_prmorl.evaluation import ParetoFrontResult
 from sb3_prmorl.rollout import run_episodes
 
 FAST = ["--max-steps", "15", "--divisions", "3", "--episodes", "1"]
+HAS_MATPLOTLIB = importlib.util.find_spec("matplotlib") is not None
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +33,8 @@ def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
     assert main([*args, "--evaluate", *FAST, "--output", str(run)]) == 0
     out = capsys.readouterr().out
     assert "adapted w_bc" in out and "behaviour data (B)" in out and "Hv" in out
-    assert (run / "model.zip").exists() and (run / "front.json").exists() and (run / "front.png").exists()
+    assert (run / "model.zip").exists() and (run / "front.json").exists()
+    assert (run / "front.png").exists() == HAS_MATPLOTLIB and ("no plot:" in out) != HAS_MATPLOTLIB
     assert len(json.loads((run / "front.json").read_text())["preferences"]) == 4
 
     assert (
@@ -47,8 +52,20 @@ def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
     weights = table.weights[new]
     assert f"min {weights.min():.3f}, mean {weights.mean():.3f}, max {weights.max():.3f}" in printed, printed
     assert PRMORL.load(run / "model.zip").bc_weights.weights.shape == (4,)
-    assert main(["plot", str(run / "front.json"), "--dataset", dataset_file, "--output", str(tmp_path / "p.png")]) == 0
-    assert (tmp_path / "p.png").stat().st_size > 0
+    if HAS_MATPLOTLIB:
+        plot = ["plot", str(run / "front.json"), "--dataset", dataset_file, "--output", str(tmp_path / "p.png")]
+        assert main(plot) == 0
+        assert (tmp_path / "p.png").stat().st_size > 0
+
+
+def test_plot_without_matplotlib_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib fails
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
+    result = ParetoFrontResult.from_returns(np.eye(2), np.ones((2, 1, 2)), np.full(2, 0.5))
+    result.to_json(tmp_path / "front.json")
+    assert main(["plot", str(tmp_path / "front.json"), "--output", str(tmp_path / "p.png")]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error == "sb3-prmorl plot: error: plotting needs matplotlib: pip install sb3-prmorl[plot]"
 
 
 def test_info(dataset_file, capsys):

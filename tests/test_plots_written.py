@@ -1,5 +1,6 @@
 """The Pareto-front and w_bc figures are written as PNG files, atomically."""
 
+import importlib.util
 import sys
 
 import numpy as np
@@ -11,6 +12,9 @@ from sb3_prmorl.plotting import plot_bc_weights, plot_pareto_front
 from tests._data_helpers import random_dataset
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+needs_matplotlib = pytest.mark.skipif(
+    importlib.util.find_spec("matplotlib") is None, reason="matplotlib (the [plot] extra) is not installed"
+)
 
 
 def front_result(n_objectives: int) -> ParetoFrontResult:
@@ -19,6 +23,7 @@ def front_result(n_objectives: int) -> ParetoFrontResult:
     return ParetoFrontResult.from_returns(prefs, rng.uniform(1, 5, size=(11, 3, n_objectives)), np.full(11, 0.5))
 
 
+@needs_matplotlib
 def test_pareto_front_png_over_dataset(tmp_path):
     path = tmp_path / "figs" / "front.png"
     figure = front_result(2).plot(path, dataset=random_dataset(lengths=(4,) * 30))
@@ -27,6 +32,7 @@ def test_pareto_front_png_over_dataset(tmp_path):
     assert len(figure.axes[0].collections) == 2  # grey data, coloured front
 
 
+@needs_matplotlib
 def test_three_objective_front_png(tmp_path):
     path = tmp_path / "front3.png"
     result = front_result(3)
@@ -36,6 +42,7 @@ def test_three_objective_front_png(tmp_path):
     assert path.read_bytes()[:8] == PNG_MAGIC
 
 
+@needs_matplotlib
 def test_bc_weight_png_with_oracle_heatmap_and_density(tmp_path):
     grid = np.linspace(0.2, 1.0, 5)
     prefs = np.stack([np.linspace(0, 1, 6), 1 - np.linspace(0, 1, 6)], axis=1)
