@@ -14,6 +14,7 @@ import os
 import pathlib
 import pickle
 import re
+import struct
 import time
 import zipfile
 import zlib
@@ -522,8 +523,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         else:
             name, content = getattr(path, "name", "<model file>"), path.read()
             source = io.BytesIO(content)
-        if not zipfile.is_zipfile(io.BytesIO(content)):
-            raise ValueError(f"{name} is not an sb3-prmorl model: not a zip file (or a truncated one)")
+        if not _is_whole_zip(content):
+            raise ValueError(f"{name} is not an sb3-prmorl model: not a zip file, or a truncated copy of one")
         try:
             with zipfile.ZipFile(io.BytesIO(content)) as archive:
                 if "data" not in archive.namelist():
@@ -559,6 +560,19 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
                 f"{name} was saved by a newer sb3-prmorl (model format {version}, this version reads up to "
                 f"{MODEL_FORMAT_VERSION})"
             )
+
+
+def _is_whole_zip(content: bytes) -> bool:
+    """
+    Whether ``content`` ends with a zip's end-of-central-directory record. (``zipfile.is_zipfile`` also accepts
+    the first part of a truncated model file: the torch entries inside are zips of their own.)
+    """
+    signature, record_size = b"PK\x05\x06", 22
+    start = content.rfind(signature, max(0, len(content) - record_size - 0xFFFF))
+    if start < 0 or len(content) - start < record_size:
+        return False
+    (comment_length,) = struct.unpack("<H", content[start + 20 : start + 22])
+    return start + record_size + comment_length == len(content)
 
 
 def _is_pickled(value: Any) -> bool:

@@ -42,7 +42,10 @@ def text_file(path):
 CASES = {
     "another library": (another_library, "td3.zip is not an sb3-prmorl model"),
     "newer version": (newer_version, "newer.zip was saved by a newer sb3-prmorl (model format 99"),
-    "truncated zip": (lambda good, tmp: truncated_copy(good, tmp / "cut.zip"), "cut.zip is not an sb3-prmorl model"),
+    "truncated zip": (
+        lambda good, tmp: truncated_copy(good, tmp / "cut.zip"),
+        "cut.zip is not an sb3-prmorl model: not a zip file, or a truncated copy",
+    ),
     "damaged bytes": (damaged_weights, "damaged.zip: the model file is corrupt"),
     "not a zip": (lambda good, tmp: text_file(tmp / "notes.zip"), "notes.zip is not an sb3-prmorl model: not a zip"),
     "directory": (lambda good, tmp: tmp, "is a directory, not a model file"),
