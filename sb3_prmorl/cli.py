@@ -16,7 +16,7 @@ from sb3_prmorl.data.loading import load_dataset
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
 from sb3_prmorl.preferences import evaluation_preferences
-from sb3_prmorl.prmorl import PRMORL
+from sb3_prmorl.prmorl import PAPER_SETTINGS, PRMORL
 from sb3_prmorl.threads import configure_torch_threads
 
 POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}
@@ -143,6 +143,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         seed=args.seed,
         device=args.device,
         verbose=args.verbose,
+        **(PAPER_SETTINGS if args.paper_settings else {}),
     )
     formats = ["csv"] + (["stdout"] if args.verbose else [])
     model.set_logger(configure(str(output), formats))
@@ -270,6 +271,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--batch-size", type=int, default=256)
     train.add_argument("--theta", type=float, default=0.0, help="PrefID threshold (default 0)")
     train.add_argument("--bc-scale", type=float, help="eta (default: the policy's D4MORL value)")
+    train.add_argument(
+        "--paper-settings",
+        action="store_true",
+        help="the paper's w_hat input, cosine learning rate over 1e6 steps and policy_delay 2 (PAPER_SETTINGS)",
+    )
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="auto")
     train.add_argument("--log-interval", type=int, default=1000)

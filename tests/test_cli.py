@@ -86,3 +86,14 @@ def test_bad_inputs_are_reported(dataset_file, tmp_path, capsys):
     assert error.startswith("sb3-prmorl train: error: ") and "a_file" in error and "\n" not in error, error
     with pytest.raises(SystemExit):
         main(["train", "--policy", "transformer"])
+
+
+@pytest.mark.parametrize(
+    ("flag", "expected"), [([], ("separate", None, 2)), (["--paper-settings"], ("augmented", 1_000_000, 2))]
+)
+def test_train_paper_settings(dataset_file, tmp_path, flag, expected):
+    run = tmp_path / "run"
+    args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "2", "--batch-size", "8", *flag]
+    assert main([*args, "--output", str(run)]) == 0
+    model = PRMORL.load(run / "model.zip")
+    assert (model.preference_input, model.lr_decay_steps, model.policy_delay) == expected
