@@ -1,0 +1,103 @@
+"""
+Would training K models (seeds) as one batched computation pay on this machine? A direct measurement.
+
+Times the core of an MSE-PRMORL update (critic ensemble and actor of 3 x 400, batch 256, HalfCheetah sizes, Adam)
+for one model, and for K models folded into the ensemble dimension of :class:`sb3_prmorl.policies.EnsembleLinear`
+(the critic's 2 members become 2K, the actor gets K members; one batched matrix multiply per layer), and reports
+the throughput ratio ``K * t(1) / t(K)``. A ratio near 1 means the update is bound by arithmetic, not by
+per-kernel overhead, and batching models buys nothing here. Alternates the two in each repeat, so load changes
+hit both; prints the medians.
+
+Usage::
+
+    python benchmarks/multi_model_speed.py [--models 3] [--threads 2] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from pathlib import Path
+
+import torch as th
+from torch import nn
+
+from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.activations import mish
+from sb3_prmorl.policies import EnsembleLinear
+
+OBS, ACT, PREF, WIDTH, BATCH = 17, 6, 3, 400, 256
+
+
+def ensemble_mlp(members: int, widths: list[int]) -> nn.ModuleList:
+    return nn.ModuleList(EnsembleLinear(members, i, o) for i, o in zip(widths[:-1], widths[1:], strict=True))
+
+
+def forward(layers: nn.ModuleList, x: th.Tensor, activation) -> th.Tensor:
+    for index, layer in enumerate(layers):
+        x = layer(x)
+        if index < len(layers) - 1:
+            x = activation(x)
+    return x
+
+
+def seconds_per_update(models: int, steps: int) -> float:
+    """Wall-clock of one critic + actor update of ``models`` models batched together."""
+    condition = OBS + PREF
+    critic = ensemble_mlp(2 * models, [condition + ACT, WIDTH, WIDTH, WIDTH, 2])
+    actor = ensemble_mlp(models, [condition, WIDTH, WIDTH, WIDTH, ACT])
+    critic_opt = th.optim.Adam(critic.parameters(), fused=True)
+    actor_opt = th.optim.Adam(actor.parameters(), fused=True)
+    states, actions = th.randn(models, BATCH, condition), th.rand(models, BATCH, ACT) * 2 - 1
+
+    def update() -> None:
+        values = forward(critic, th.cat((states, actions), -1).repeat_interleave(2, 0), mish)
+        critic_opt.zero_grad()
+        values.pow(2).mean().backward()
+        critic_opt.step()
+        policy_actions = th.tanh(forward(actor, states, th.relu))
+        values = forward(critic, th.cat((states, policy_actions), -1).repeat_interleave(2, 0), mish)
+        actor_opt.zero_grad()
+        (-values.mean() + (policy_actions - actions).pow(2).mean()).backward()
+        actor_opt.step()
+
+    for _ in range(3):
+        update()
+    start = time.perf_counter()
+    for _ in range(steps):
+        update()
+    return (time.perf_counter() - start) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--models", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/multi_model_speed.json"))
+    args = parser.parse_args()
+    th.set_num_threads(args.threads)
+    single, batched = [], []
+    for _ in range(args.repeats):
+        single.append(seconds_per_update(1, args.steps))
+        batched.append(seconds_per_update(args.models, args.steps))
+    ratio = args.models * statistics.median(single) / statistics.median(batched)
+    result = {
+        "models": args.models,
+        "threads": args.threads,
+        "single_ms": [round(1000 * s, 2) for s in single],
+        "batched_ms": [round(1000 * s, 2) for s in batched],
+        "throughput_ratio_of_medians": round(ratio, 3),
+        "load_average": os.getloadavg(),
+        "torch": th.__version__,
+    }
+    print(json.dumps(result, indent=1))
+    write_text_atomic(args.out, json.dumps(result, indent=1))
+
+
+if __name__ == "__main__":
+    main()
