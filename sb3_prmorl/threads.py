@@ -2,12 +2,15 @@
 
 Torch's OpenMP threads spin while they wait for each other. Where other jobs hold some of the cores, a thread
 that loses its core makes every other thread of the pool spin until it gets it back, and a training step can take
-many times longer than on one thread (measured on a 2-core machine running one other single-threaded job: see the
-README). :func:`auto_thread_count` therefore leaves the cores that the load average says are busy to their jobs.
+many times longer than on one thread (on a 2-core machine busy with other jobs, 500 steps of ``sb3-prmorl train``
+took 333 s on two threads and 24-31 s on one). :func:`auto_thread_count` therefore leaves the cores that the load
+average says are busy to their jobs, counting a core as busy as soon as the load passes a small idle level: one
+thread too few costs at most one core's share, one thread too many can cost most of the run.
 """
 
 from __future__ import annotations
 
+import math
 import os
 
 __all__ = ["auto_thread_count", "available_cpus", "configure_torch_threads", "load_average"]
@@ -31,17 +34,19 @@ def load_average() -> float:
         return 0.0
 
 
-def auto_thread_count(cpus: int | None = None, load: float | None = None) -> int:
+def auto_thread_count(cpus: int | None = None, load: float | None = None, idle_load: float = 0.2) -> int:
     """
     The thread count for a CPU-bound torch job: the CPUs that the other jobs leave free, at least one,
-    ``max(1, min(cpus, cpus - round(load)))``.
+    ``max(1, cpus - ceil(load - idle_load))``.
 
     :param cpus: CPUs available; ``None``: :func:`available_cpus`
     :param load: the number of runnable jobs; ``None``: :func:`load_average`
+    :param idle_load: the load of a machine at rest (short system tasks, this process starting), not counted
     """
     cpus = available_cpus() if cpus is None else cpus
     load = load_average() if load is None else load
-    return max(1, min(cpus, cpus - round(load)))
+    busy = max(0, math.ceil(load - idle_load))
+    return max(1, min(cpus, cpus - busy))
 
 
 def configure_torch_threads(requested: int | None = None) -> tuple[int, str]:

@@ -20,7 +20,17 @@ def restore_threads(monkeypatch):
 
 @pytest.mark.parametrize(
     ("cpus", "load", "expected"),
-    [(2, 0.0, 2), (2, 0.4, 2), (2, 1.0, 1), (2, 1.6, 1), (2, 3.5, 1), (16, 4.2, 12), (1, 0.0, 1)],
+    [
+        (2, 0.0, 2),
+        (2, 0.15, 2),
+        (2, 0.4, 1),  # one other job that started less than a minute ago
+        (2, 1.0, 1),
+        (2, 1.6, 1),
+        (2, 3.5, 1),
+        (16, 4.2, 12),
+        (16, 4.3, 11),
+        (1, 0.0, 1),
+    ],
 )
 def test_leaves_the_busy_cores_to_other_jobs(cpus, load, expected):
     assert auto_thread_count(cpus, load) == expected
