@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import cloudpickle
 import numpy as np
 import pytest
 import torch as th
@@ -12,6 +11,8 @@ from sb3_prmorl.data.safe_pickle import load_policy
 from tests._baseline_helpers import BASELINE_SETTINGS, make_baseline
 from tests._core_helpers import assert_same_predictions, small_policy_kwargs, tradeoff_dataset
 
+#: The cloudpickle module through which SB3 unpickles saved attributes (a dependency of SB3, not ours).
+CLOUDPICKLE = "stable_baselines3.common.save_util.cloudpickle"
 KINDS = ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy", "MSEPolicy adapted", *BASELINE_SETTINGS]
 
 
@@ -41,7 +42,7 @@ def no_code_from_files(monkeypatch):
         torch_loads.append(kwargs)
         return original_load(*args, **kwargs)
 
-    monkeypatch.setattr(cloudpickle, "loads", refuse)
+    monkeypatch.setattr(f"{CLOUDPICKLE}.loads", refuse)
     monkeypatch.setattr(th, "load", weights_only_load)
     return torch_loads
 
@@ -68,7 +69,7 @@ def test_loads_with_identical_predictions(kind, tmp_path, no_code_from_files):
 
 @pytest.mark.parametrize("kind", ["MSEPolicy", "DiffusionPolicy", "MOCQL"])
 def test_policy_file_round_trips(kind, tmp_path, monkeypatch):
-    monkeypatch.setattr(cloudpickle, "loads", lambda *args, **kwargs: pytest.fail("cloudpickle.loads called"))
+    monkeypatch.setattr(f"{CLOUDPICKLE}.loads", lambda *args, **kwargs: pytest.fail("cloudpickle.loads called"))
     policy = make_model(kind).policy
     policy.save(tmp_path / "policy.pt")
     loaded = load_policy(type(policy), tmp_path / "policy.pt", device="cpu")
