@@ -479,7 +479,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         :raises ValueError: naming the file and the problem when it is not a model of this class, was saved by a
             newer version, is corrupt, or names a global outside the allow-list (then also the entry and the global)
         """
-        source, decoded = cls._read_model_file(path, allow_pickle)
+        source, decoded = cls._read_model_file(path, allow_pickle, replaced=set(custom_objects or {}))
         model = super().load(
             source,
             env=env,
@@ -500,10 +500,17 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
     @classmethod
     def _read_model_file(
-        cls, path: str | pathlib.Path | io.BufferedIOBase, allow_pickle: bool = False
+        cls,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        allow_pickle: bool = False,
+        replaced: set[str] | frozenset[str] = frozenset(),
     ) -> tuple[pathlib.Path | io.BytesIO, dict[str, Any]]:
         """
         Check that ``path`` is a model file of this class and version, and read what SB3 would unpickle.
+
+        :param path: the file, or an open binary file
+        :param allow_pickle: leave the pickled attributes to SB3's cloudpickle (and the tensor entries unchecked)
+        :param replaced: attributes that the caller replaces (``custom_objects``): not read from the file
 
         :return: what to give SB3's loader (the path, or the bytes of an open file) and the saved attributes
             decoded with the restricted unpickler (empty with ``allow_pickle``), to pass as its ``custom_objects``
@@ -542,7 +549,11 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             raise ValueError(f"{name}: the model file is corrupt ({error})") from error
         except (json.JSONDecodeError, UnicodeDecodeError) as error:
             raise ValueError(f"{name}: its 'data' entry is not valid JSON ({error})") from error
-        return source, {key: _decode_attribute(name, key, value) for key, value in data.items() if _is_pickled(value)}
+        return source, {
+            key: _decode_attribute(name, key, value)
+            for key, value in data.items()
+            if _is_pickled(value) and key not in replaced
+        }
 
     @classmethod
     def _check_model_data(cls, name: str, data: dict[str, Any]) -> None:

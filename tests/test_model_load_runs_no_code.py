@@ -39,6 +39,15 @@ def test_crafted_attribute_is_refused_and_does_not_run(attribute, model_file, tm
     assert not marker.exists()
 
 
+def test_a_replaced_attribute_is_not_read(model_file, tmp_path):
+    marker = tmp_path / "ran"
+    crafted = edit_model_data(
+        model_file, lambda data: data.update(notes=serialized(RunsCommand(marker))), tmp_path / "crafted.zip"
+    )
+    assert PRMORL.load(crafted, custom_objects={"notes": "replaced"}).notes == "replaced"
+    assert not marker.exists()
+
+
 def test_crafted_tensor_entry_is_refused_and_does_not_run(model_file, tmp_path, capsys):
     marker = tmp_path / "ran"
 
