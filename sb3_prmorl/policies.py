@@ -290,6 +290,21 @@ class PRMORLPolicy(BasePolicy):
         )
         return data
 
+    @classmethod
+    def load(cls, path: str, device: th.device | str = "auto", allow_pickle: bool = False) -> PRMORLPolicy:  # type: ignore[override]
+        """
+        Load a file of :meth:`save` without running code from it (SB3's own ``load`` uses plain ``torch.load``).
+
+        :param path: the file
+        :param device: where to put the policy
+        :param allow_pickle: fall back to plain ``torch.load``, which runs whatever the file names: **unsafe for
+            files you do not trust**
+        :raises ValueError: naming the file and the refused global, or the problem
+        """
+        from sb3_prmorl.data.safe_pickle import load_policy
+
+        return load_policy(cls, path, device, allow_pickle)
+
     # --- inputs -------------------------------------------------------------------------------------------
 
     def set_observation_statistics(self, mean: np.ndarray, std: np.ndarray) -> None:

@@ -84,4 +84,7 @@ def test_crafted_policy_file_is_refused_and_does_not_run(tmp_path):
     th.save({"state_dict": model.policy.state_dict(), "data": data}, tmp_path / "policy.pt")
     with pytest.raises(ValueError, match=rf"policy.pt: refusing to load the global {SYSTEM}"):
         load_policy(MSEPolicy, tmp_path / "policy.pt")
+    # The policy classes' own load (SB3's name for it) is the same safe path.
+    with pytest.raises(ValueError, match=rf"policy.pt: refusing to load the global {SYSTEM}"):
+        MSEPolicy.load(tmp_path / "policy.pt")
     assert not marker.exists()
