@@ -262,6 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="sb3-prmorl", description=__doc__)
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide progress bars")
+    parser.add_argument("--debug", action="store_true", help="show an error's full traceback, not one line")
     commands = parser.add_subparsers(dest="command", required=True)
 
     train = commands.add_parser("train", help="train PRMORL on a dataset")
@@ -338,9 +339,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.torch_threads = configure_torch_threads(args.threads)
         args.func(args)
     except (CommandError, ValueError, ImportError) as error:  # ImportError: an optional extra that is missing
+        if args.debug:
+            raise
         print(f"sb3-prmorl {args.command}: error: {error}", file=sys.stderr)
         return 2
     except OSError as error:  # a file that cannot be read or written: the user's to fix, not a bug
+        if args.debug:
+            raise
         print(f"sb3-prmorl {args.command}: error: {_os_error_text(error)}", file=sys.stderr)
         return 2
     return 0

@@ -80,6 +80,8 @@ def test_bad_inputs_are_reported(dataset_file, tmp_path, capsys):
     (tmp_path / "bad.zip").write_text("nope")
     assert main(["evaluate", str(tmp_path / "bad.zip")]) == 2
     assert "not an sb3-prmorl model" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="not an sb3-prmorl model"):  # --debug shows the traceback instead
+        main(["--debug", "evaluate", str(tmp_path / "bad.zip")])
     (tmp_path / "a_file").write_text("")
     assert main(["train", "--dataset", dataset_file, "--steps", "1", "--output", str(tmp_path / "a_file" / "run")]) == 2
     error = capsys.readouterr().err.strip()
