@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sb3_prmorl import PRMORL, MODataset
-from sb3_prmorl.cli import main
+from sb3_prmorl.cli import CommandError, main
 from sb3_prmorl.data.hdf5 import save_dataset
 from sb3_prmorl.evaluation import ParetoFrontResult
 from sb3_prmorl.rollout import run_episodes
@@ -80,7 +80,7 @@ def test_bad_inputs_are_reported(dataset_file, tmp_path, capsys):
     (tmp_path / "bad.zip").write_text("nope")
     assert main(["evaluate", str(tmp_path / "bad.zip")]) == 2
     assert "not an sb3-prmorl model" in capsys.readouterr().err
-    with pytest.raises(ValueError, match="not an sb3-prmorl model"):  # --debug shows the traceback instead
+    with pytest.raises(CommandError, match="not an sb3-prmorl model"):  # --debug shows the traceback instead
         main(["--debug", "evaluate", str(tmp_path / "bad.zip")])
     (tmp_path / "a_file").write_text("")
     assert main(["train", "--dataset", dataset_file, "--steps", "1", "--output", str(tmp_path / "a_file" / "run")]) == 2
