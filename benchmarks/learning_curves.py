@@ -189,9 +189,10 @@ def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tupl
     return table
 
 
-def mean_std(values: Sequence[float], unit: float = 1.0) -> str:
+def mean_std(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
     scaled = np.asarray(values, dtype=float) / unit
-    return f"{scaled.mean():.3g}" + (f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else "") + f" (n={len(scaled)})"
+    spread = f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else ""
+    return f"{scaled.mean():.{digits}g}{spread} (n={len(scaled)})"
 
 
 def report(args: argparse.Namespace) -> None:
@@ -218,7 +219,8 @@ def report(args: argparse.Namespace) -> None:
     for name in datasets:
         unit = HV_UNITS[DATASETS[name][0]]
         lines += [f"## {name}", "", f"B = {behaviour[name] / unit:.3g}, paper's B = {PAPER_HV[name]['B']}.", ""]
-        for metric, index in (("Hv", 0), ("EU", 2), ("Sp", 1)):
+        # EU differences between methods are a fraction of a percent: give it more digits.
+        for metric, index, digits in (("Hv", 0, 3), ("EU", 2, 5), ("Sp", 1, 3)):
             lines += [
                 f"### {metric}",
                 "",
@@ -233,8 +235,9 @@ def report(args: argparse.Namespace) -> None:
                     for step, rows in sorted(points.items()):
                         values = [row[index] for row in rows]
                         seconds = np.mean([row[3] for row in rows])
-                        lines.append(f"| {label} | {step} | {mean_std(values, unit if index == 0 else 1.0)} | "
-                                     f"{seconds:.0f} | {PAPER_HV[name][PAPER_COLUMN[method]]} |")  # fmt: skip
+                        paper = PAPER_HV[name][PAPER_COLUMN[method]] if index == 0 else "-"
+                        value = mean_std(values, unit if index == 0 else 1.0, digits)
+                        lines.append(f"| {label} | {step} | {value} | {seconds:.0f} | {paper} |")
             lines.append("")
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
