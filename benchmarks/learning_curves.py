@@ -305,7 +305,8 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
             mean, std = np.array([h.mean() for h in hv]), np.array([h.std() for h in hv])
             seconds = [np.mean([r[3] for r in points[s]]) for s in steps]
             for axis, x in zip(axes, (steps, seconds), strict=True):
-                (line,) = axis.plot(x, mean, marker="o", label=f"{METHODS[method][0]} (n={len(hv[-1])})")
+                seeds = f"n={len(hv[0])}" + ("" if len(hv[0]) == len(hv[-1]) else f", {len(hv[-1])} at {steps[-1]}")
+                (line,) = axis.plot(x, mean, marker="o", label=f"{METHODS[method][0]} ({seeds})")
                 axis.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.2)
         for axis, xlabel in zip(axes, ("gradient steps", "training wall-clock (s)"), strict=True):
             axis.axhline(behaviour[name] / unit, color="k", linestyle="--", label="B (ours)")
