@@ -41,7 +41,16 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from d4morl_benchmark import D4MORL_ETA, DATASETS, HV_UNITS, PAPER_HV, code_version, load_d4morl_dataset, machine_info
+from d4morl_benchmark import (
+    DATASETS,
+    HV_UNITS,
+    PAPER_HV,
+    code_version,
+    d4morl_model_kwargs,
+    format_value,
+    load_d4morl_dataset,
+    machine_info,
+)
 
 from sb3_prmorl import PAPER_SETTINGS, PRMORL
 from sb3_prmorl._io import write_text_atomic
@@ -62,21 +71,15 @@ METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "bcp": ("BC(P)", BCP, "MlpPolicy", {}),
     "morvs": ("MORvS(P)", MORvS, "MlpPolicy", {}),
 }
-PAPER_COLUMN = {"mse": "mse", "mse-paper": "mse", "mse-delay1": "mse", "mse-eta10": "mse", "cvae": "cvae",
-                "diffusion": "diffusion", "bcp": "bcp", "morvs": "morvs"}  # fmt: skip
+#: Each method's method in ``d4morl_benchmark`` (its SPEC settings and the paper's column): variants map to their base.
+BASE_METHOD = {"mse": "mse", "mse-paper": "mse", "mse-delay1": "mse", "mse-eta10": "mse", "cvae": "cvae",
+               "diffusion": "diffusion", "bcp": "bcp", "morvs": "morvs"}  # fmt: skip
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
 
 
 def model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[str, Any]:
-    """SPEC's eta and theta of the PRMORL regulariser (theta 1 for Diffusion on amateur data), plus the method's."""
-    _, model_class, policy, extra = METHODS[method]
-    if model_class is not PRMORL:
-        return dict(extra)
-    kwargs: dict[str, Any] = {"bc_scale": D4MORL_ETA[policy], **extra}
-    kwargs["theta"] = 1.0 if policy == "DiffusionPolicy" and quality == "amateur" else 0.0
-    if policy == "DiffusionPolicy":
-        kwargs["n_action_candidates"] = diffusion_candidates
-    return kwargs
+    """SPEC's settings of the base method (:func:`d4morl_model_kwargs`), overridden by the variant's own."""
+    return {**d4morl_model_kwargs(BASE_METHOD[method], quality, diffusion_candidates), **METHODS[method][3]}
 
 
 def evaluate_checkpoint(
@@ -190,9 +193,8 @@ def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tupl
 
 
 def mean_std(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
-    scaled = np.asarray(values, dtype=float) / unit
-    spread = f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else ""
-    return f"{scaled.mean():.{digits}g}{spread} (n={len(scaled)})"
+    """:func:`format_value` with the number of seeds."""
+    return f"{format_value(values, unit, digits)} (n={len(values)})"
 
 
 def report(args: argparse.Namespace) -> None:
@@ -235,7 +237,7 @@ def report(args: argparse.Namespace) -> None:
                     for step, rows in sorted(points.items()):
                         values = [row[index] for row in rows]
                         seconds = np.mean([row[3] for row in rows])
-                        paper = PAPER_HV[name][PAPER_COLUMN[method]] if index == 0 else "-"
+                        paper = PAPER_HV[name][BASE_METHOD[method]] if index == 0 else "-"
                         value = mean_std(values, unit if index == 0 else 1.0, digits)
                         lines.append(f"| {label} | {step} | {value} | {seconds:.0f} | {paper} |")
             lines.append("")
@@ -277,7 +279,7 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
                 continue
             step = max(full)
             row.append(
-                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {PAPER_HV[name][PAPER_COLUMN[method]]}"
+                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {PAPER_HV[name][BASE_METHOD[method]]}"
             )
         lines.append(f"| {name} | " + " | ".join(row) + " |")
     write_text_atomic(args.out.parent / "d4morl_table.md", "\n".join(lines) + "\n")

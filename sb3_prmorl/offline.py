@@ -282,8 +282,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         rate = cosine_decay(float(self.learning_rate), self._n_updates, self.lr_decay_steps)
         self.logger.record("train/learning_rate", rate)
         for optimizer in optimizers if isinstance(optimizers, list) else [optimizers]:
-            for group in optimizer.param_groups:
-                group["lr"] = rate
+            utils.update_learning_rate(optimizer, rate)
 
     def _setup_learn(
         self,
