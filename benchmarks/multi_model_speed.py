@@ -26,40 +26,41 @@ import torch as th
 from torch import nn
 
 from sb3_prmorl._io import write_text_atomic
-from sb3_prmorl.activations import mish
-from sb3_prmorl.policies import EnsembleLinear
+from sb3_prmorl.policies import EnsembleLinear, VectorCritic
 
 OBS, ACT, PREF, WIDTH, BATCH = 17, 6, 3, 400, 256
 
 
-def ensemble_mlp(members: int, widths: list[int]) -> nn.ModuleList:
+def ensemble_actor(members: int, widths: list[int]) -> nn.ModuleList:
+    """``members`` MSE actors (ReLU MLPs) as ensemble layers, one batched matrix multiply per layer."""
     return nn.ModuleList(EnsembleLinear(members, i, o) for i, o in zip(widths[:-1], widths[1:], strict=True))
 
 
-def forward(layers: nn.ModuleList, x: th.Tensor, activation) -> th.Tensor:
+def act(layers: nn.ModuleList, x: th.Tensor) -> th.Tensor:
     for index, layer in enumerate(layers):
         x = layer(x)
         if index < len(layers) - 1:
-            x = activation(x)
-    return x
+            x = th.relu(x)
+    return th.tanh(x)
 
 
 def seconds_per_update(models: int, steps: int) -> float:
     """Wall-clock of one critic + actor update of ``models`` models batched together."""
     condition = OBS + PREF
-    critic = ensemble_mlp(2 * models, [condition + ACT, WIDTH, WIDTH, WIDTH, 2])
-    actor = ensemble_mlp(models, [condition, WIDTH, WIDTH, WIDTH, ACT])
+    # The library's critic ensemble with 2 members per model; each member reads its own model's batch.
+    critic = VectorCritic(condition + ACT, n_objectives=2, n_critics=2 * models, net_arch=(WIDTH,) * 3)
+    actor = ensemble_actor(models, [condition, WIDTH, WIDTH, WIDTH, ACT])
     critic_opt = th.optim.Adam(critic.parameters(), fused=True)
     actor_opt = th.optim.Adam(actor.parameters(), fused=True)
     states, actions = th.randn(models, BATCH, condition), th.rand(models, BATCH, ACT) * 2 - 1
 
     def update() -> None:
-        values = forward(critic, th.cat((states, actions), -1).repeat_interleave(2, 0), mish)
+        values = critic(th.cat((states, actions), -1).repeat_interleave(2, 0))
         critic_opt.zero_grad()
         values.pow(2).mean().backward()
         critic_opt.step()
-        policy_actions = th.tanh(forward(actor, states, th.relu))
-        values = forward(critic, th.cat((states, policy_actions), -1).repeat_interleave(2, 0), mish)
+        policy_actions = act(actor, states)
+        values = critic(th.cat((states, policy_actions), -1).repeat_interleave(2, 0))
         actor_opt.zero_grad()
         (-values.mean() + (policy_actions - actions).pow(2).mean()).backward()
         actor_opt.step()
