@@ -66,14 +66,15 @@ METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "mse-paper": ("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", dict(PAPER_SETTINGS)),
     "mse-delay1": ("PRMORL MSE, policy_delay 1", PRMORL, "MSEPolicy", {"policy_delay": 1}),
     "mse-eta10": ("PRMORL MSE, eta 10", PRMORL, "MSEPolicy", {"bc_scale": 10.0}),
+    "mse-bf16": ("PRMORL MSE, bf16", PRMORL, "MSEPolicy", {"use_bf16": True}),
     "cvae": ("PRMORL CVAE", PRMORL, "CVAEPolicy", {}),
     "diffusion": ("PRMORL Diffusion", PRMORL, "DiffusionPolicy", {}),
     "bcp": ("BC(P)", BCP, "MlpPolicy", {}),
     "morvs": ("MORvS(P)", MORvS, "MlpPolicy", {}),
 }
 #: Each method's method in ``d4morl_benchmark`` (its SPEC settings and the paper's column): variants map to their base.
-BASE_METHOD = {"mse": "mse", "mse-paper": "mse", "mse-delay1": "mse", "mse-eta10": "mse", "cvae": "cvae",
-               "diffusion": "diffusion", "bcp": "bcp", "morvs": "morvs"}  # fmt: skip
+BASE_METHOD = {"mse": "mse", "mse-paper": "mse", "mse-delay1": "mse", "mse-eta10": "mse", "mse-bf16": "mse",
+               "cvae": "cvae", "diffusion": "diffusion", "bcp": "bcp", "morvs": "morvs"}  # fmt: skip
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
 
 
