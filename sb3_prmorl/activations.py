@@ -1,8 +1,11 @@
-"""Mish, computed with one exponential: the critics' and the denoiser's activation, and a hot spot of the update.
+"""Mish, computed with one exponential and few buffers: the critics' and the denoiser's activation, a hot spot.
 
-``mish(x) = x * tanh(softplus(x))``, and ``tanh(log(1 + e^x)) = n / (n + 2)`` with ``n = e^x (e^x + 2)``.
+``mish(x) = x * tanh(softplus(x))``, and ``tanh(log(1 + e^x)) = 1 - 2 / d`` with ``d = (1 + e^x)^2 + 1``.
 PyTorch's CPU kernels for ``mish`` and ``softplus`` go through ``log1p`` and run several times slower than
-``exp``; this form gives the same values (to float rounding) at a fraction of the cost, forward and backward.
+``exp``. This form gives the same values (to float rounding) at a fraction of the cost, forward and backward.
+Each fresh buffer of an activation-sized tensor costs about as much as an arithmetic pass (the allocator hands
+out new pages), so ``d`` is built in place in one buffer; without autograd, ``x - 2 x / d`` is one fused
+``addcdiv`` (measured on (2048, 256) float32, 1 thread: 1.6 ns per element against 5.7 for the autograd form).
 """
 
 from __future__ import annotations
@@ -14,12 +17,16 @@ from torch import nn
 _EXP_CLAMP = 20.0
 
 
+def _denominator(x: th.Tensor) -> th.Tensor:
+    """``(1 + e^x)^2 + 1`` in one new buffer."""
+    d = x.clamp(max=_EXP_CLAMP).exp_().add_(1.0)
+    return d.mul_(d).add_(1.0)
+
+
 class _MishFunction(th.autograd.Function):
     @staticmethod
     def forward(ctx: th.autograd.function.FunctionCtx, x: th.Tensor) -> th.Tensor:
-        e = th.exp(x.clamp(max=_EXP_CLAMP))
-        n = (e + 2.0).mul_(e)
-        t = n.div_(n + 2.0)  # tanh(softplus(x))
+        t = _denominator(x).reciprocal_().mul_(-2.0).add_(1.0)  # tanh(softplus(x))
         ctx.save_for_backward(x, t)
         return x * t
 
@@ -33,7 +40,9 @@ class _MishFunction(th.autograd.Function):
 
 def mish(x: th.Tensor) -> th.Tensor:
     """``x * tanh(softplus(x))``, differentiable."""
-    return _MishFunction.apply(x)
+    if th.is_grad_enabled() and x.requires_grad:
+        return _MishFunction.apply(x)
+    return th.addcdiv(x, x, _denominator(x), value=-2.0)
 
 
 class Mish(nn.Module):

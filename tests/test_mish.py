@@ -21,3 +21,13 @@ def test_gradcheck_and_module():
     x = (th.randn(64, dtype=th.float64) * 5).requires_grad_(True)
     assert th.autograd.gradcheck(mish, (x,))
     assert th.equal(Mish()(x.detach()), mish(x.detach()))
+
+
+def test_inference_form_matches_torch_mish():
+    # Without autograd mish takes the fused x - 2x/d form: it must give torch's values too, in float32 and bf16.
+    x = th.cat((th.linspace(-60, 60, 2001), th.randn(5000) * 4))
+    with th.no_grad():
+        th.testing.assert_close(mish(x), F.mish(x), atol=2e-6, rtol=1e-5)
+        x16 = x.bfloat16()
+        th.testing.assert_close(mish(x16).float(), F.mish(x16.float()), atol=0.05, rtol=0.02)
+    th.testing.assert_close(mish(x), mish(x.clone().requires_grad_(True)).detach(), atol=2e-6, rtol=1e-5)
