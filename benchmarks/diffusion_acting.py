@@ -1,0 +1,141 @@
+"""
+The Diffusion policy's 101 x 5 evaluation: its wall-clock, and whether bfloat16 acting changes the front.
+
+For each seed: train a Diffusion PRMORL (SPEC's D4MORL settings) for ``--steps`` gradient steps in float32, then
+evaluate the paper's protocol (101 preferences x 5 episodes, full-length episodes, ``--candidates`` sampled
+actions per state, fixed ``w_bc`` = ``default_bc_weight``) once with float32 acting and once under bfloat16
+autocast (``model.use_bf16 = True``). The weight is fixed so that only the acting precision differs between the
+two fronts. Each seed is one resumable JSON cell, ``<out>/seed<k>.json``, written after training and after each
+front (the trained model is kept in ``--cache``); ``--report`` prints the table over the cells.
+
+Usage::
+
+    nohup python benchmarks/diffusion_acting.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
+        --seeds 0 1 2 --threads 1 &
+    python benchmarks/diffusion_acting.py --report
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from d4morl_benchmark import code_version, d4morl_model_kwargs, machine_info
+
+from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
+from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.cli import behaviour_row
+
+PRECISIONS = ("fp32", "bf16")
+
+
+def front_record(model: PRMORL, seed: int, episodes: int) -> dict[str, Any]:
+    """One 101 x ``episodes`` front at the fixed default weight, with its wall-clock and env steps."""
+    begin, load = time.perf_counter(), os.getloadavg()[0]
+    front = evaluate_pareto_front(model, n_episodes=episodes, bc_weight=model.default_bc_weight, seed=seed)
+    seconds = time.perf_counter() - begin
+    lengths = front.episode_lengths
+    return {
+        "seconds": seconds,
+        "load_average_start": load,
+        "env_steps": int(lengths.sum()) if lengths is not None else None,
+        "hypervolume": front.hypervolume,
+        "sparsity": front.sparsity,
+        "expected_utility": front.expected_utility,
+        "mean_returns": np.asarray(front.mean_returns).round(3).tolist(),
+    }
+
+
+def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
+    """Train (or load) one seed's model and fill its missing fronts, saving the cell after each stage."""
+    path, model_path = args.out / f"seed{seed}.json", args.cache / f"seed{seed}.zip"
+    cell: dict[str, Any] = json.loads(path.read_text()) if path.exists() else {}
+    th.set_num_threads(args.threads)
+    if cell.get("train_seconds") is not None and model_path.exists():
+        model = PRMORL.load(model_path, dataset=dataset, device="cpu")
+    else:
+        kwargs = d4morl_model_kwargs("diffusion", "amateur", args.candidates)
+        begin = time.perf_counter()
+        model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
+        model.learn(args.steps)
+        model.save(model_path)
+        cell = {
+            "seed": seed, "dataset": str(args.dataset), "steps": args.steps, "model_kwargs": kwargs,
+            "train_seconds": time.perf_counter() - begin, "code": code_version(), "machine": machine_info(),
+            "command": shlex.join(["python", *sys.argv]), "fronts": {},
+        }  # fmt: skip
+        write_text_atomic(path, json.dumps(cell, indent=1))
+        print(f"  seed {seed}: trained {args.steps} steps in {cell['train_seconds']:.0f} s", flush=True)
+    model.policy.n_action_candidates = args.candidates
+    for precision in PRECISIONS:
+        if precision in cell["fronts"]:
+            continue
+        model.use_bf16 = precision == "bf16"
+        record = front_record(model, seed, args.episodes)
+        cell["fronts"][precision] = {
+            "threads": args.threads, "candidates": args.candidates, "episodes": args.episodes, **record
+        }  # fmt: skip
+        write_text_atomic(path, json.dumps(cell, indent=1))
+        print(f"  seed {seed} {precision}: Hv {record['hypervolume']:.4g} in {record['seconds']:.0f} s", flush=True)
+
+
+def report(args: argparse.Namespace) -> None:
+    """Print the per-seed fronts, the bf16 - fp32 differences and the seed spread, as markdown."""
+    cells = [json.loads(p.read_text()) for p in sorted(args.out.glob("seed*.json"))]
+    cells = [c for c in cells if all(p in c["fronts"] for p in PRECISIONS)]
+    if not cells:
+        raise SystemExit(f"no finished cells in {args.out}")
+    behaviour_hv = behaviour_row(load_dataset(cells[0]["dataset"]), np.zeros(2))[1]
+    protocol = cells[0]["fronts"]["fp32"]
+    print(f"B = {behaviour_hv / 1e6:.4f}e6; Hv in 1e6, fixed w_bc, 101 preferences x {protocol['episodes']} episodes, "
+          f"{protocol['candidates']} candidates\n")  # fmt: skip
+    print("| seed | train s | fp32 Hv | bf16 Hv | fp32 EU | bf16 EU | fp32 eval s | bf16 eval s | threads |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for c in cells:
+        f, b = c["fronts"]["fp32"], c["fronts"]["bf16"]
+        print(f"| {c['seed']} | {c['train_seconds']:.0f} | {f['hypervolume'] / 1e6:.4f} | {b['hypervolume'] / 1e6:.4f} "
+              f"| {f['expected_utility']:.1f} | {b['expected_utility']:.1f} | {f['seconds']:.0f} | {b['seconds']:.0f} "
+              f"| {f['threads']} |")  # fmt: skip
+    if len(cells) > 1:
+        for metric in ("hypervolume", "expected_utility"):
+            diffs = [c["fronts"]["bf16"][metric] - c["fronts"]["fp32"][metric] for c in cells]
+            spread = statistics.stdev(c["fronts"]["fp32"][metric] for c in cells)
+            print(f"\n{metric}: bf16 - fp32 = {statistics.mean(diffs):.4g} ± {statistics.stdev(diffs):.3g} "
+                  f"(mean ± std over seeds); fp32 seed std {spread:.4g}")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--dataset", type=Path, help="a HalfCheetah dataset file (benchmarks/d4morl_datasets.py)")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument("--steps", type=int, default=10_000, help="gradient steps of training")
+    parser.add_argument("--candidates", type=int, default=50, help="sampled actions per state when acting")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per preference")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/diffusion_acting"))
+    parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/diffusion_acting"), help="model files")
+    parser.add_argument("--report", action="store_true", help="only print the table over the finished cells")
+    args = parser.parse_args()
+    if args.report:
+        report(args)
+        return
+    if args.dataset is None:
+        parser.error("--dataset is required to run cells")
+    args.out.mkdir(parents=True, exist_ok=True)
+    args.cache.mkdir(parents=True, exist_ok=True)
+    dataset = load_dataset(args.dataset)
+    for seed in args.seeds:
+        run_seed(seed, dataset, args)
+
+
+if __name__ == "__main__":
+    main()
