@@ -4,13 +4,20 @@ Time to B: wall-clock from ``PRMORL(...)`` to a model whose adapted 101 x 5 fron
 For each seed: build the model, then repeatedly train ``--every`` gradient steps, adapt ``w_bc`` at all 101
 preferences (Algorithm 2) and evaluate the 101 x 5 front, until its hypervolume reaches B (the dataset's own
 non-dominated returns) or ``--max-steps`` is spent. Every second counts: construction, training, and each
-adaptation and evaluation made only to decide whether to stop. Writes one JSON with the per-seed times, the
-checkpoints tried and their Hv, and the median.
+adaptation and evaluation made only to decide whether to stop. Writes one JSON with the per-seed times (split
+into training, adaptation and evaluation), the checkpoints tried and their Hv, and the median; it is rewritten
+after each seed, and a rerun with the same settings skips the seeds already there.
+
+Models take SPEC's D4MORL settings (``d4morl_benchmark.d4morl_model_kwargs``). The Diffusion policy's
+adaptation runs 6 times the episodes of an evaluation (3 iterations x 10 trajectories against 5 episodes), so
+``--adapt-candidates`` can adapt with fewer sampled actions than the front is evaluated with.
 
 Usage::
 
     python benchmarks/time_to_b.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --policy MSEPolicy --threads 2 --seeds 0 1 2
+    python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --bf16 --adapt-candidates 5 \\
+        --out benchmarks/results/time_to_b_diffusion.json
 """
 
 from __future__ import annotations
@@ -18,31 +25,48 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import statistics
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch as th
-from d4morl_benchmark import D4MORL_ETA, code_version, machine_info
+from d4morl_benchmark import code_version, d4morl_model_kwargs, machine_info
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
 
+#: The benchmark's method name of each PRMORL policy (for SPEC's per-regulariser settings).
+POLICY_METHODS = {"MSEPolicy": "mse", "CVAEPolicy": "cvae", "DiffusionPolicy": "diffusion"}
 
-def time_to_b(dataset, policy: str, seed: int, behaviour_hv: float, args: argparse.Namespace) -> dict:
+
+def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace) -> dict:
     """One seed's run: the seconds until the adapted front's Hv reaches ``behaviour_hv`` (``None``: never)."""
     start = time.perf_counter()
-    model = PRMORL(policy, dataset=dataset, seed=seed, device="cpu", bc_scale=D4MORL_ETA[policy])
+    kwargs = d4morl_model_kwargs(POLICY_METHODS[args.policy], "amateur", args.candidates)
+    model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
     tried = []
     while model.num_timesteps < args.max_steps:
+        begin = time.perf_counter()
         model.learn(args.every, reset_num_timesteps=False)
+        trained = time.perf_counter()
         model.bc_weights = None
+        if args.adapt_candidates is not None:
+            model.policy.n_action_candidates = args.adapt_candidates
         model.adapt_weight(seed=seed + 1)
+        if args.adapt_candidates is not None:
+            model.policy.n_action_candidates = args.candidates
+        adapted = time.perf_counter()
         front = evaluate_pareto_front(model, seed=seed)
         elapsed = time.perf_counter() - start
-        tried.append({"step": model.num_timesteps, "hypervolume": front.hypervolume, "seconds": elapsed})
+        tried.append({
+            "step": model.num_timesteps, "hypervolume": front.hypervolume, "seconds": elapsed,
+            "train_seconds": trained - begin, "adapt_seconds": adapted - trained,
+            "evaluate_seconds": time.perf_counter() - adapted, "load_average": os.getloadavg()[0],
+        })  # fmt: skip
         print(f"  seed {seed} @ {model.num_timesteps}: Hv {front.hypervolume:.4g} at {elapsed:.0f} s", flush=True)
         if front.hypervolume >= behaviour_hv:
             return {"seed": seed, "seconds_to_b": elapsed, "checkpoints": tried}
@@ -52,34 +76,46 @@ def time_to_b(dataset, policy: str, seed: int, behaviour_hv: float, args: argpar
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--dataset", required=True, help="a dataset file (e.g. from benchmarks/d4morl_datasets.py)")
-    parser.add_argument("--policy", default="MSEPolicy")
+    parser.add_argument("--policy", default="MSEPolicy", choices=POLICY_METHODS)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--every", type=int, default=2500, help="gradient steps between two checks")
     parser.add_argument("--max-steps", type=int, default=20_000)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--bf16", action="store_true", help="train and act under bfloat16 autocast")
+    parser.add_argument("--candidates", type=int, default=50, help="Diffusion: sampled actions per state")
+    parser.add_argument(
+        "--adapt-candidates", type=int, help="Diffusion: sampled actions per state while adapting (default: --candidates)"
+    )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/time_to_b.json"))
     args = parser.parse_args()
+    if args.adapt_candidates is not None and args.policy != "DiffusionPolicy":
+        parser.error("--adapt-candidates applies to DiffusionPolicy only")
     th.set_num_threads(args.threads)
     dataset = load_dataset(args.dataset)
     behaviour_hv = behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
     print(f"B = {behaviour_hv:.4g}", flush=True)
-    load_start = os.getloadavg()
-    runs = [time_to_b(dataset, args.policy, seed, behaviour_hv, args) for seed in args.seeds]
-    reached = [run["seconds_to_b"] for run in runs if run["seconds_to_b"] is not None]
-    result = {
-        "dataset": args.dataset,
-        "policy": args.policy,
-        "behaviour_hv": behaviour_hv,
-        "every": args.every,
-        "runs": runs,
-        "median_seconds_to_b": statistics.median(reached) if len(reached) == len(runs) else None,
-        "load_average_start": load_start,
-        "load_average_end": os.getloadavg(),
-        "code": code_version(),
-        "machine": machine_info(),
-    }
-    print(json.dumps({k: result[k] for k in ("median_seconds_to_b", "load_average_start")}), flush=True)
-    write_text_atomic(args.out, json.dumps(result, indent=1))
+    settings = {
+        "dataset": args.dataset, "policy": args.policy, "behaviour_hv": behaviour_hv, "every": args.every,
+        "max_steps": args.max_steps, "threads": args.threads, "bf16": args.bf16,
+        "candidates": args.candidates if args.policy == "DiffusionPolicy" else None,
+        "adapt_candidates": args.adapt_candidates,
+    }  # fmt: skip
+    # Resumable: a file made with the same settings keeps its finished seeds; each seed is written when done.
+    previous = json.loads(args.out.read_text()) if args.out.exists() else {}
+    same = all(previous.get(key) == value for key, value in settings.items())
+    runs = [run for run in previous.get("runs", []) if run["seed"] in args.seeds] if same else []
+    for seed in args.seeds:
+        if any(run["seed"] == seed for run in runs):
+            continue
+        run = time_to_b(dataset, seed, behaviour_hv, args)
+        runs.append({**run, "code": code_version(), "machine": machine_info(), "command": shlex.join(sys.argv)})
+        reached = [r["seconds_to_b"] for r in runs if r["seconds_to_b"] is not None]
+        result = {
+            **settings, "runs": runs,
+            "median_seconds_to_b": statistics.median(reached) if len(reached) == len(runs) == len(args.seeds) else None,
+        }  # fmt: skip
+        write_text_atomic(args.out, json.dumps(result, indent=1))
+    print(json.dumps({"median_seconds_to_b": result["median_seconds_to_b"]}), flush=True)
 
 
 if __name__ == "__main__":
