@@ -104,18 +104,15 @@ def main() -> None:
     previous = json.loads(args.out.read_text()) if args.out.exists() else {}
     same = all(previous.get(key) == value for key, value in settings.items())
     runs = [run for run in previous.get("runs", []) if run["seed"] in args.seeds] if same else []
+    median = None
     for seed in args.seeds:
-        if any(run["seed"] == seed for run in runs):
-            continue
-        run = time_to_b(dataset, seed, behaviour_hv, args)
-        runs.append({**run, "code": code_version(), "machine": machine_info(), "command": shlex.join(sys.argv)})
+        if not any(run["seed"] == seed for run in runs):
+            run = time_to_b(dataset, seed, behaviour_hv, args)
+            runs.append({**run, "code": code_version(), "machine": machine_info(), "command": shlex.join(sys.argv)})
         reached = [r["seconds_to_b"] for r in runs if r["seconds_to_b"] is not None]
-        result = {
-            **settings, "runs": runs,
-            "median_seconds_to_b": statistics.median(reached) if len(reached) == len(runs) == len(args.seeds) else None,
-        }  # fmt: skip
-        write_text_atomic(args.out, json.dumps(result, indent=1))
-    print(json.dumps({"median_seconds_to_b": result["median_seconds_to_b"]}), flush=True)
+        median = statistics.median(reached) if len(reached) == len(runs) == len(args.seeds) else None
+        write_text_atomic(args.out, json.dumps({**settings, "runs": runs, "median_seconds_to_b": median}, indent=1))
+    print(json.dumps({"median_seconds_to_b": median}), flush=True)
 
 
 if __name__ == "__main__":
