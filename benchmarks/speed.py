@@ -4,8 +4,14 @@ For each policy and problem size: gradient steps per second at batch 256 (one cr
 actor step every ``policy_delay = 2``), the FLOPs of an average step (``torch.utils.flop_counter``), the matrix
 multiply rate measured in the same run, and the efficiency ``floor time / measured time``.
 
+``--profile`` adds where a step's time goes (``torch.profiler``): the share in matrix multiplies, the kernels
+launched per step, and their fixed cost (the per-call time of a one-element op, measured in the same run). That
+fixed cost times the kernel count bounds what batching several models into one computation could save: batching
+shares the launches, not the arithmetic.
+
     python benchmarks/speed.py                       # both sizes, all policies, writes benchmarks/results/
     python benchmarks/speed.py --sizes halfcheetah --policies MSEPolicy --repeats 3 --steps 100
+    python benchmarks/speed.py --sizes halfcheetah --profile --output benchmarks/results/speed_profile.json
 """
 
 from __future__ import annotations
@@ -76,6 +82,29 @@ def steps_per_second(model: PRMORL, n_steps: int, repeats: int) -> list[float]:
     return rates
 
 
+MATMUL_OPS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
+
+
+def launch_cost_us(calls: int = 20_000) -> float:
+    """Microseconds per call of a one-element in-place add: the fixed cost of a kernel launch from Python."""
+    x = th.zeros(1)
+    start = time.perf_counter()
+    for _ in range(calls):
+        x.add_(1.0)
+    return (time.perf_counter() - start) / calls * 1e6
+
+
+def step_profile(model: PRMORL, n_steps: int = 20) -> dict[str, float]:
+    """The matrix-multiply share of a step's operator time and the kernels launched per step."""
+    with th.profiler.profile(activities=[th.profiler.ProfilerActivity.CPU]) as profiler:
+        model.train(gradient_steps=n_steps, batch_size=model.batch_size)
+    events = profiler.key_averages()
+    total = sum(event.self_cpu_time_total for event in events)
+    matmul = sum(event.self_cpu_time_total for event in events if event.key in MATMUL_OPS)
+    kernels = sum(event.count for event in events if event.key.startswith("aten::"))
+    return {"matmul_share": round(matmul / total, 3), "aten_calls_per_step": round(kernels / n_steps)}
+
+
 def machine() -> dict[str, object]:
     """What the numbers were measured on."""
     return {
@@ -97,12 +126,14 @@ def main() -> None:
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--bf16", action="store_true", help="train under bfloat16 autocast (use_bf16=True)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's, 2 here)")
+    parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed.json")
     args = parser.parse_args()
     if args.threads:
         th.set_num_threads(args.threads)
 
     rate = matmul_rate()
+    launch_us = launch_cost_us()
     rows = []
     for size in args.sizes:
         obs_dim, act_dim = SIZES[size]
@@ -124,12 +155,16 @@ def main() -> None:
                 "floor_steps_per_second": round(1 / floor, 1),
                 "efficiency": round(floor * median, 3),
             }
+            if args.profile:
+                row.update(step_profile(model))
+                row["launch_bound_share"] = round(row["aten_calls_per_step"] * launch_us * 1e-6 * median, 3)
             rows.append(row)
             print(json.dumps(row))
     result = {
         "command": "python benchmarks/speed.py " + " ".join(sys.argv[1:]),
         "machine": machine(),
         "matmul_gflops_256x400x400_fp32": round(rate, 1),
+        "launch_cost_us": round(launch_us, 2),
         "bf16": args.bf16,
         "load_average_after": os.getloadavg(),
         "batch_size": args.batch_size,
