@@ -143,13 +143,14 @@ def cmd_train(args: argparse.Namespace) -> None:
         seed=args.seed,
         device=args.device,
         verbose=args.verbose,
+        use_bf16=args.bf16,
         **(PAPER_SETTINGS if args.paper_settings else {}),
     )
     formats = ["csv"] + (["stdout"] if args.verbose else [])
     model.set_logger(configure(str(output), formats))
     print(
         f"training {args.policy} on {dataset} for {args.steps} gradient steps, {args.torch_threads[0]} torch "
-        f"thread(s) ({args.torch_threads[1]})"
+        f"thread(s) ({args.torch_threads[1]}), {'bfloat16' if model.bf16_enabled else 'float32'}"
     )
     started = time.perf_counter()
     model.learn(args.steps, log_interval=args.log_interval, progress_bar=args.progress)
@@ -277,6 +278,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="the paper's w_hat input, cosine learning rate over 1e6 steps and policy_delay 2 (PAPER_SETTINGS)",
     )
+    precision = train.add_mutually_exclusive_group()
+    precision.add_argument(
+        "--fp32", dest="bf16", action="store_false", default=None,
+        help="train and act in float32 (default: bfloat16 autocast where the hardware runs it fast)",
+    )  # fmt: skip
+    precision.add_argument("--bf16", dest="bf16", action="store_true", help="bfloat16 autocast even where it is slow")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="auto")
     train.add_argument("--log-interval", type=int, default=1000)

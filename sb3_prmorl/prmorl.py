@@ -16,6 +16,7 @@ from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.evaluation import resolve_bc_weights
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
+from sb3_prmorl.precision import bf16_is_fast
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, preference_features
 
 #: The settings of the paper and the authors' code where this library's defaults differ (see the README's
@@ -73,8 +74,11 @@ class PRMORL(OfflineMOAlgorithm):
     :param ema_every: gradient steps between EMA updates
     :param use_dataset_preferences: train with the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
-    :param use_bf16: run the network passes of training and acting under bfloat16 autocast (faster on CPUs with
-        AMX or AVX512-BF16 and on GPUs; losses, optimiser state and parameters stay float32)
+    :param use_bf16: run the network passes of training and acting under bfloat16 autocast (losses, optimiser
+        state and parameters stay float32). ``None`` (the default) turns it on where bfloat16 is fast
+        (:func:`sb3_prmorl.precision.bf16_is_fast`: a CPU with AMX or AVX512-BF16, a GPU of compute capability
+        8.0 or more) and off elsewhere; ``False`` always trains and acts in float32. The choice is made on the
+        machine that runs the model, so a model saved with ``None`` follows the machine it is loaded on.
     :param policy_kwargs: further keyword arguments of the policy
     :param tensorboard_log: tensorboard log folder
     :param verbose: 0 silent, 1 training logs on stdout
@@ -114,7 +118,7 @@ class PRMORL(OfflineMOAlgorithm):
         ema_start: int = 1000,
         ema_every: int = 5,
         use_dataset_preferences: bool = False,
-        use_bf16: bool = False,
+        use_bf16: bool | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         verbose: int = 0,
@@ -226,8 +230,13 @@ class PRMORL(OfflineMOAlgorithm):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
 
     def _autocast(self) -> th.autocast:
-        """bfloat16 autocast of the network passes when ``use_bf16`` is set (losses stay in float32)."""
-        return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.use_bf16)
+        """bfloat16 autocast of the network passes when :attr:`bf16_enabled` (losses stay in float32)."""
+        return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.bf16_enabled)
+
+    @property
+    def bf16_enabled(self) -> bool:
+        """Whether the networks run under bfloat16 autocast: ``use_bf16``, or if ``None`` whether bf16 is fast here."""
+        return bf16_is_fast(self.device) if self.use_bf16 is None else bool(self.use_bf16)
 
     def _conditions(self, observations: th.Tensor, preferences: th.Tensor, bc_weights: th.Tensor) -> th.Tensor:
         """The actor's input ``[normalised state, preference features]`` (see ``preference_input``)."""

@@ -99,3 +99,13 @@ def test_train_paper_settings(dataset_file, tmp_path, flag, expected):
     assert main([*args, "--output", str(run)]) == 0
     model = PRMORL.load(run / "model.zip")
     assert (model.preference_input, model.lr_decay_steps, model.policy_delay) == expected
+
+
+@pytest.mark.parametrize(("flag", "expected"), [([], None), (["--fp32"], False), (["--bf16"], True)])
+def test_train_precision_flags(dataset_file, tmp_path, flag, expected, capsys):
+    run = tmp_path / "run"
+    args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "2", "--batch-size", "8", *flag]
+    assert main([*args, "--output", str(run)]) == 0
+    model = PRMORL.load(run / "model.zip")
+    assert model.use_bf16 is expected
+    assert ("bfloat16" if model.bf16_enabled else "float32") in capsys.readouterr().out
