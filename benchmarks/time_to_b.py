@@ -8,7 +8,8 @@ adaptation and evaluation made only to decide whether to stop. Writes one JSON w
 into training, adaptation and evaluation), the checkpoints tried and their Hv, and the median; it is rewritten
 after each seed, and a rerun with the same settings skips the seeds already there.
 
-Models take SPEC's D4MORL settings (``d4morl_benchmark.d4morl_model_kwargs``). The Diffusion policy's
+Models take SPEC's D4MORL settings (``d4morl_benchmark.d4morl_model_kwargs``) and the library's default precision
+(bfloat16 where the CPU runs it fast; ``--fp32`` or ``--bf16`` to choose). The Diffusion policy's
 adaptation runs 6 times the episodes of an evaluation (3 iterations x 10 trajectories against 5 episodes), so
 ``--adapt-candidates`` can adapt with fewer sampled actions than the front is evaluated with.
 
@@ -16,7 +17,7 @@ Usage::
 
     python benchmarks/time_to_b.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --policy MSEPolicy --threads 2 --seeds 0 1 2
-    python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --bf16 --adapt-candidates 5 \\
+    python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --adapt-candidates 5 \\
         --out benchmarks/results/time_to_b_diffusion.json
 """
 
@@ -38,6 +39,7 @@ from d4morl_benchmark import code_version, d4morl_model_kwargs, machine_info
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
+from sb3_prmorl.precision import bf16_is_fast
 
 #: The benchmark's method name of each PRMORL policy (for SPEC's per-regulariser settings).
 POLICY_METHODS = {"MSEPolicy": "mse", "CVAEPolicy": "cvae", "DiffusionPolicy": "diffusion"}
@@ -81,7 +83,9 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=2500, help="gradient steps between two checks")
     parser.add_argument("--max-steps", type=int, default=20_000)
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--bf16", action="store_true", help="train and act under bfloat16 autocast")
+    precision = parser.add_mutually_exclusive_group()
+    precision.add_argument("--fp32", dest="bf16", action="store_false", default=None, help="float32 throughout")
+    precision.add_argument("--bf16", dest="bf16", action="store_true", help="bfloat16 autocast throughout")
     parser.add_argument("--candidates", type=int, default=50, help="Diffusion: sampled actions per state")
     parser.add_argument(
         "--adapt-candidates", type=int, help="Diffusion: sampled actions per state while adapting (default: --candidates)"
@@ -96,7 +100,8 @@ def main() -> None:
     print(f"B = {behaviour_hv:.4g}", flush=True)
     settings = {
         "dataset": args.dataset, "policy": args.policy, "behaviour_hv": behaviour_hv, "every": args.every,
-        "max_steps": args.max_steps, "threads": args.threads, "bf16": args.bf16,
+        "max_steps": args.max_steps, "threads": args.threads,
+        "bf16": bf16_is_fast("cpu") if args.bf16 is None else args.bf16,
         "candidates": args.candidates if args.policy == "DiffusionPolicy" else None,
         "adapt_candidates": args.adapt_candidates,
     }  # fmt: skip
