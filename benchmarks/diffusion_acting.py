@@ -13,6 +13,8 @@ Usage::
     nohup python benchmarks/diffusion_acting.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --seeds 0 1 2 --threads 1 &
     python benchmarks/diffusion_acting.py --report
+    python benchmarks/diffusion_acting.py --dataset ... --seeds 0 --threads 2 --reuse-models \\
+        --out benchmarks/results/diffusion_acting/threads2        # the same models' fronts timed on 2 threads
 """
 
 from __future__ import annotations
@@ -60,8 +62,16 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
     path, model_path = args.out / f"seed{seed}.json", args.cache / f"seed{seed}.zip"
     cell: dict[str, Any] = json.loads(path.read_text()) if path.exists() else {}
     th.set_num_threads(args.threads)
-    if cell.get("train_seconds") is not None and model_path.exists():
+    if cell and model_path.exists():
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
+    elif args.reuse_models and model_path.exists():
+        # Time the fronts again (other threads, another machine) on a model another cell trained.
+        model = PRMORL.load(model_path, dataset=dataset, device="cpu")
+        cell = {
+            "seed": seed, "dataset": str(args.dataset), "steps": model.num_timesteps, "model_from": str(model_path),
+            "train_seconds": None, "code": code_version(), "machine": machine_info(),
+            "command": shlex.join(["python", *sys.argv]), "fronts": {},
+        }  # fmt: skip
     else:
         kwargs = d4morl_model_kwargs("diffusion", "amateur", args.candidates)
         begin = time.perf_counter()
@@ -102,7 +112,8 @@ def report(args: argparse.Namespace) -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for c in cells:
         f, b = c["fronts"]["fp32"], c["fronts"]["bf16"]
-        print(f"| {c['seed']} | {c['train_seconds']:.0f} | {f['hypervolume'] / 1e6:.4f} | {b['hypervolume'] / 1e6:.4f} "
+        trained = "-" if c["train_seconds"] is None else f"{c['train_seconds']:.0f}"
+        print(f"| {c['seed']} | {trained} | {f['hypervolume'] / 1e6:.4f} | {b['hypervolume'] / 1e6:.4f} "
               f"| {f['expected_utility']:.1f} | {b['expected_utility']:.1f} | {f['seconds']:.0f} | {b['seconds']:.0f} "
               f"| {f['threads']} |")  # fmt: skip
     if len(cells) > 1:
@@ -123,6 +134,9 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/diffusion_acting"))
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/diffusion_acting"), help="model files")
+    parser.add_argument(
+        "--reuse-models", action="store_true", help="evaluate the models already in --cache instead of training anew"
+    )
     parser.add_argument("--report", action="store_true", help="only print the table over the finished cells")
     args = parser.parse_args()
     if args.report:
