@@ -422,7 +422,12 @@ class DiffusionPolicy(PRMORLPolicy):
         # All candidates of these states in one reverse chain and one critic call.
         repeated = conditions.repeat_interleave(n, dim=0)
         candidates = self.actor.sample(repeated)
-        values = self.critic(self.critic_input(repeated, candidates))  # (critics, batch * n, objectives)
+        # Scored in float32 even under bfloat16 autocast: a state's candidates differ in value by about 0.5 on a
+        # scale of 100, where bfloat16's 8-bit mantissa steps by 0.5, so bf16 scores choose almost at random among
+        # the best (measured on a trained HalfCheetah policy: 45% of choices agree with float32 scoring; 93% with
+        # bf16 sampling and float32 scoring).
+        with th.autocast(conditions.device.type, enabled=False):
+            values = self.critic(self.critic_input(repeated, candidates.float()))  # (critics, batch * n, objectives)
         scores = (values * preferences.repeat_interleave(n, dim=0)).sum(dim=-1).min(dim=0).values.view(batch, n)
         if deterministic:
             choice = scores.argmax(dim=1)
