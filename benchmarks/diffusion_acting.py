@@ -15,6 +15,8 @@ Usage::
     python benchmarks/diffusion_acting.py --report
     python benchmarks/diffusion_acting.py --dataset ... --seeds 0 --threads 2 --reuse-models \\
         --out benchmarks/results/diffusion_acting/threads2        # the same models' fronts timed on 2 threads
+    python benchmarks/diffusion_acting.py --dataset ... --reuse-models --precisions bf16 --out DIR   # bf16 again
+    python benchmarks/diffusion_acting.py --report --out DIR --reference benchmarks/results/diffusion_acting
 """
 
 from __future__ import annotations
@@ -86,7 +88,7 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
         write_text_atomic(path, json.dumps(cell, indent=1))
         print(f"  seed {seed}: trained {args.steps} steps in {cell['train_seconds']:.0f} s", flush=True)
     model.policy.n_action_candidates = args.candidates
-    for precision in PRECISIONS:
+    for precision in args.precisions:
         if precision in cell["fronts"]:
             continue
         model.use_bf16 = precision == "bf16"
@@ -101,6 +103,12 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
 def report(args: argparse.Namespace) -> None:
     """Print the per-seed fronts, the bf16 - fp32 differences and the seed spread, as markdown."""
     cells = [json.loads(p.read_text()) for p in sorted(args.out.glob("seed*.json"))]
+    if args.reference is not None:
+        # A cell that only re-timed bf16 on another cell's model takes that cell's float32 front.
+        trained = {c["seed"]: c for c in (json.loads(p.read_text()) for p in args.reference.glob("seed*.json"))}
+        for cell in cells:
+            if "fp32" not in cell["fronts"] and "fp32" in trained.get(cell["seed"], {}).get("fronts", {}):
+                cell["fronts"]["fp32"] = trained[cell["seed"]]["fronts"]["fp32"]
     cells = [c for c in cells if all(p in c["fronts"] for p in PRECISIONS)]
     if not cells:
         raise SystemExit(f"no finished cells in {args.out}")
@@ -108,14 +116,14 @@ def report(args: argparse.Namespace) -> None:
     protocol = cells[0]["fronts"]["fp32"]
     print(f"B = {behaviour_hv / 1e6:.4f}e6; Hv in 1e6, fixed w_bc, 101 preferences x {protocol['episodes']} episodes, "
           f"{protocol['candidates']} candidates\n")  # fmt: skip
-    print("| seed | train s | fp32 Hv | bf16 Hv | fp32 EU | bf16 EU | fp32 eval s | bf16 eval s | threads |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| seed | train s | fp32 Hv | bf16 Hv | fp32 EU | bf16 EU | fp32 eval s | bf16 eval s | threads | commit |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for c in cells:
         f, b = c["fronts"]["fp32"], c["fronts"]["bf16"]
         trained = "-" if c["train_seconds"] is None else f"{c['train_seconds']:.0f}"
         print(f"| {c['seed']} | {trained} | {f['hypervolume'] / 1e6:.4f} | {b['hypervolume'] / 1e6:.4f} "
               f"| {f['expected_utility']:.1f} | {b['expected_utility']:.1f} | {f['seconds']:.0f} | {b['seconds']:.0f} "
-              f"| {f['threads']} |")  # fmt: skip
+              f"| {f['threads']} | {c['code']['commit'][:7]} |")  # fmt: skip
     if len(cells) > 1:
         for metric in ("hypervolume", "expected_utility"):
             diffs = [c["fronts"]["bf16"][metric] - c["fronts"]["fp32"][metric] for c in cells]
@@ -137,6 +145,8 @@ def main() -> None:
     parser.add_argument(
         "--reuse-models", action="store_true", help="evaluate the models already in --cache instead of training anew"
     )
+    parser.add_argument("--precisions", nargs="+", default=list(PRECISIONS), choices=PRECISIONS)
+    parser.add_argument("--reference", type=Path, help="--report: take missing float32 fronts from the cells here")
     parser.add_argument("--report", action="store_true", help="only print the table over the finished cells")
     args = parser.parse_args()
     if args.report:
