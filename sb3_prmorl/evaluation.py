@@ -17,6 +17,7 @@ from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_prmorl._io import atomic_path, write_text_atomic
@@ -155,19 +156,24 @@ def rollout_preferences(
         raise ValueError(f"max_batch_episodes must be >= 1 or None, got {max_batch_episodes}")
     chunk = len(seeds) if max_batch_episodes is None else max_batch_episodes
     returns, lengths = [], []
-    for start in range(0, len(seeds), chunk):
-        rows = slice(start, start + chunk)
-        batch = run_episodes(
-            env_id,
-            _conditioned_policy(model, preferences[rows], bc_weights[rows], deterministic),
-            seeds[rows].tolist(),
-            max_steps=max_steps,
-            env_kwargs=env_kwargs,
-            backend=backend,
-            progress_bar=progress_bar,
-        )
-        returns.append(np.asarray(batch.returns, dtype=np.float64))
-        lengths.append(np.asarray(batch.lengths))
+    # The policy's own randomness (the Diffusion policy's candidate noise) comes from torch's generator, seeded
+    # here from the reset seeds: the rollout is reproducible, and the caller's generator is left as it was.
+    device = th.device(getattr(model, "device", "cpu"))
+    with th.random.fork_rng(devices=[device.index or 0] if device.type == "cuda" else []):
+        th.manual_seed(int(np.random.SeedSequence(seeds.tolist()).generate_state(1)[0]))
+        for start in range(0, len(seeds), chunk):
+            rows = slice(start, start + chunk)
+            batch = run_episodes(
+                env_id,
+                _conditioned_policy(model, preferences[rows], bc_weights[rows], deterministic),
+                seeds[rows].tolist(),
+                max_steps=max_steps,
+                env_kwargs=env_kwargs,
+                backend=backend,
+                progress_bar=progress_bar,
+            )
+            returns.append(np.asarray(batch.returns, dtype=np.float64))
+            lengths.append(np.asarray(batch.lengths))
     result = EpisodeBatch(returns=np.concatenate(returns), lengths=np.concatenate(lengths), trajectories=None)
     if result.returns.shape != (len(seeds), model.n_objectives):
         raise ValueError(
@@ -406,7 +412,8 @@ def evaluate_pareto_front(
     Roll the policy out at every preference and measure its approximate Pareto front (the paper's protocol).
 
     All ``n_preferences x n_episodes`` episodes run in one batched rollout; episode ``e`` of preference ``i``
-    resets with a seed derived from ``(seed, i, e)``, so results are reproducible.
+    resets with a seed derived from ``(seed, i, e)``, and a stochastic policy's own draws (the Diffusion policy's
+    candidate actions) come from a torch generator seeded from those seeds, so results are reproducible.
 
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
     :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
