@@ -367,6 +367,16 @@ def load_results(out: Path, specs: Iterable[CellSpec]) -> dict[tuple[str, str, s
     return table
 
 
+def front_metrics(result: ParetoFrontResult) -> dict[str, Any]:
+    """A front's Hv, Sp, EU and per-preference mean returns (rounded), as a cell records them."""
+    return {
+        "hypervolume": result.hypervolume,
+        "sparsity": result.sparsity,
+        "expected_utility": result.expected_utility,
+        "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
+    }
+
+
 def format_value(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
     """Mean (and standard deviation over seeds, when there are several) in ``unit``."""
     if not values:

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from d4morl_benchmark import code_version, d4morl_model_kwargs, machine_info
+from d4morl_benchmark import code_version, d4morl_model_kwargs, front_metrics, machine_info
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic
@@ -52,11 +52,16 @@ def front_record(model: PRMORL, seed: int, episodes: int) -> dict[str, Any]:
         "seconds": seconds,
         "load_average_start": load,
         "env_steps": int(lengths.sum()) if lengths is not None else None,
-        "hypervolume": front.hypervolume,
-        "sparsity": front.sparsity,
-        "expected_utility": front.expected_utility,
-        "mean_returns": np.asarray(front.mean_returns).round(3).tolist(),
+        **front_metrics(front),
     }
+
+
+def new_cell(seed: int, args: argparse.Namespace, steps: int, **record: Any) -> dict[str, Any]:
+    """A cell without fronts yet: the seed, data and model it evaluates, and what ran it."""
+    return {
+        "seed": seed, "dataset": str(args.dataset), "steps": steps, **record, "code": code_version(),
+        "machine": machine_info(), "command": shlex.join(["python", *sys.argv]), "fronts": {},
+    }  # fmt: skip
 
 
 def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
@@ -69,22 +74,14 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
     elif args.reuse_models and model_path.exists():
         # Time the fronts again (other threads, another machine) on a model another cell trained.
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
-        cell = {
-            "seed": seed, "dataset": str(args.dataset), "steps": model.num_timesteps, "model_from": str(model_path),
-            "train_seconds": None, "code": code_version(), "machine": machine_info(),
-            "command": shlex.join(["python", *sys.argv]), "fronts": {},
-        }  # fmt: skip
+        cell = new_cell(seed, args, model.num_timesteps, model_from=str(model_path), train_seconds=None)
     else:
         kwargs = d4morl_model_kwargs("diffusion", "amateur", args.candidates)
         begin = time.perf_counter()
         model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
         model.learn(args.steps)
         model.save(model_path)
-        cell = {
-            "seed": seed, "dataset": str(args.dataset), "steps": args.steps, "model_kwargs": kwargs,
-            "train_seconds": time.perf_counter() - begin, "code": code_version(), "machine": machine_info(),
-            "command": shlex.join(["python", *sys.argv]), "fronts": {},
-        }  # fmt: skip
+        cell = new_cell(seed, args, args.steps, model_kwargs=kwargs, train_seconds=time.perf_counter() - begin)
         write_text_atomic(path, json.dumps(cell, indent=1))
         print(f"  seed {seed}: trained {args.steps} steps in {cell['train_seconds']:.0f} s", flush=True)
     model.policy.n_action_candidates = args.candidates

@@ -48,6 +48,7 @@ from d4morl_benchmark import (
     code_version,
     d4morl_model_kwargs,
     format_value,
+    front_metrics,
     load_d4morl_dataset,
     machine_info,
 )
@@ -94,13 +95,7 @@ def evaluate_checkpoint(
     def front(**kwargs: Any) -> dict[str, Any]:
         begin = time.perf_counter()
         result = evaluate_pareto_front(model, env_id, n_episodes=args.episodes, seed=seed, **kwargs)
-        return {
-            "hypervolume": result.hypervolume,
-            "sparsity": result.sparsity,
-            "expected_utility": result.expected_utility,
-            "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
-            "seconds": time.perf_counter() - begin,
-        }
+        return {**front_metrics(result), "seconds": time.perf_counter() - begin}
 
     if not isinstance(model, PRMORL):
         fronts["front"] = front()
