@@ -88,7 +88,9 @@ def main() -> None:
     precision.add_argument("--bf16", dest="bf16", action="store_true", help="bfloat16 autocast throughout")
     parser.add_argument("--candidates", type=int, default=50, help="Diffusion: sampled actions per state")
     parser.add_argument(
-        "--adapt-candidates", type=int, help="Diffusion: sampled actions per state while adapting (default: --candidates)"
+        "--adapt-candidates",
+        type=int,
+        help="Diffusion: sampled actions per state while adapting (default: --candidates)",
     )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/time_to_b.json"))
     args = parser.parse_args()

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import torch as th
 
 
-@lru_cache(maxsize=None)
+@cache
 def _fast_bf16(device_type: str, index: int | None) -> bool:
     if device_type == "cuda":
         # Tensor cores with native bfloat16 start at compute capability 8.0 (A100); older GPUs emulate it.

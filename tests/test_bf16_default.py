@@ -21,7 +21,9 @@ def cpu_bf16(monkeypatch):
     precision._fast_bf16.cache_clear()
 
 
-@pytest.mark.parametrize(("amx", "avx512_bf16", "fast"), [(True, False, True), (False, True, True), (False, False, False)])
+@pytest.mark.parametrize(
+    ("amx", "avx512_bf16", "fast"), [(True, False, True), (False, True, True), (False, False, False)]
+)
 def test_cpu_probes(cpu_bf16, amx, avx512_bf16, fast):
     cpu_bf16(amx, avx512_bf16)
     assert precision.bf16_is_fast("cpu") is fast
@@ -34,9 +36,8 @@ def autocast_on(model: PRMORL) -> bool:
 
 
 def small_model(**kwargs) -> PRMORL:
-    return PRMORL(
-        "MSEPolicy", dataset=tradeoff_dataset(50), device="cpu", policy_kwargs=small_policy_kwargs("MSEPolicy"), **kwargs
-    )
+    policy_kwargs = small_policy_kwargs("MSEPolicy")
+    return PRMORL("MSEPolicy", dataset=tradeoff_dataset(50), device="cpu", policy_kwargs=policy_kwargs, **kwargs)
 
 
 @pytest.mark.parametrize("fast", [True, False])
