@@ -70,12 +70,30 @@ METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "mse-bf16": ("PRMORL MSE, bf16", PRMORL, "MSEPolicy", {"use_bf16": True}),
     "cvae": ("PRMORL CVAE", PRMORL, "CVAEPolicy", {}),
     "diffusion": ("PRMORL Diffusion", PRMORL, "DiffusionPolicy", {}),
+    "diffusion-theta0": ("PRMORL Diffusion, theta 0", PRMORL, "DiffusionPolicy", {"theta": 0.0}),
+    "diffusion-theta0-delay1": (
+        "PRMORL Diffusion, theta 0, policy_delay 1",
+        PRMORL,
+        "DiffusionPolicy",
+        {"theta": 0.0, "policy_delay": 1},
+    ),
+    "diffusion-theta0-lr1e-3": (
+        "PRMORL Diffusion, theta 0, learning rate 1e-3",
+        PRMORL,
+        "DiffusionPolicy",
+        {"theta": 0.0, "learning_rate": 1e-3},
+    ),
+    "diffusion-theta0-fp32": (
+        "PRMORL Diffusion, theta 0, float32",
+        PRMORL,
+        "DiffusionPolicy",
+        {"theta": 0.0, "use_bf16": False},
+    ),
     "bcp": ("BC(P)", BCP, "MlpPolicy", {}),
     "morvs": ("MORvS(P)", MORvS, "MlpPolicy", {}),
 }
 #: Each method's method in ``d4morl_benchmark`` (its SPEC settings and the paper's column): variants map to their base.
-BASE_METHOD = {"mse": "mse", "mse-paper": "mse", "mse-delay1": "mse", "mse-eta10": "mse", "mse-bf16": "mse",
-               "cvae": "cvae", "diffusion": "diffusion", "bcp": "bcp", "morvs": "morvs"}  # fmt: skip
+BASE_METHOD = {method: method.split("-")[0] for method in METHODS}
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
 
 
@@ -89,12 +107,14 @@ def evaluate_checkpoint(
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
     preferences = evaluation_preferences(model.n_objectives)
+    if args.preferences is not None:  # a cheaper screening protocol: evenly spaced points of the grid
+        preferences = preferences[np.linspace(0, len(preferences) - 1, args.preferences).round().astype(int)]
     protocol: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed}
     fronts: dict[str, Any] = {}
 
     def front(**kwargs: Any) -> dict[str, Any]:
         begin = time.perf_counter()
-        result = evaluate_pareto_front(model, env_id, n_episodes=args.episodes, seed=seed, **kwargs)
+        result = evaluate_pareto_front(model, env_id, preferences, n_episodes=args.episodes, seed=seed, **kwargs)
         return {**front_metrics(result), "seconds": time.perf_counter() - begin}
 
     if not isinstance(model, PRMORL):
@@ -104,6 +124,8 @@ def evaluate_checkpoint(
         model.policy.n_action_candidates = args.diffusion_final_candidates if final else args.diffusion_candidates
         protocol["n_action_candidates"] = model.policy.n_action_candidates
     fronts["fixed"] = front(bc_weight=model.default_bc_weight)
+    if args.no_adapt:
+        return fronts, protocol
     adapt_at = preferences
     if not final and args.intermediate_adapt_preferences < len(preferences):
         adapt_at = preferences[np.linspace(0, len(preferences) - 1, args.intermediate_adapt_preferences).round()
@@ -171,8 +193,9 @@ def load_cells(out: Path) -> list[dict[str, Any]]:
 
 
 def main_variant(cell: dict[str, Any]) -> str:
-    """The front a method is ranked by: PRMORL's adapted one, a baseline's only one."""
-    return "adapted" if "adapted" in cell["checkpoints"][0] else "front"
+    """The front a method is ranked by: PRMORL's adapted one (else its fixed one), a baseline's only one."""
+    first = cell["checkpoints"][0]
+    return next(variant for variant in ("adapted", "front", "fixed") if variant in first)
 
 
 def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tuple[str, str], dict[int, list]]:
@@ -331,6 +354,8 @@ def main() -> None:
     parser.add_argument("--checkpoints", nargs="+", type=int, default=list(DEFAULT_CHECKPOINTS))
     parser.add_argument("--n-trajectories", type=int, default=1000)
     parser.add_argument("--episodes", type=int, default=5, help="episodes per preference")
+    parser.add_argument("--preferences", type=int, help="evenly spaced preferences of the grid (default: all 101)")
+    parser.add_argument("--no-adapt", action="store_true", help="PRMORL: evaluate the fixed w_bc front only")
     parser.add_argument("--intermediate-adapt-preferences", type=int, default=21)
     parser.add_argument("--diffusion-candidates", type=int, default=5, help="at intermediate checkpoints")
     parser.add_argument("--diffusion-final-candidates", type=int, default=50, help="at the last checkpoint")
