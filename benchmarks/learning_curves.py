@@ -83,6 +83,12 @@ METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
         "DiffusionPolicy",
         {"theta": 0.0, "learning_rate": 1e-3},
     ),
+    "diffusion-theta0-delay1-lr1e-3": (
+        "PRMORL Diffusion, theta 0, policy_delay 1, learning rate 1e-3",
+        PRMORL,
+        "DiffusionPolicy",
+        {"theta": 0.0, "policy_delay": 1, "learning_rate": 1e-3},
+    ),
     "diffusion-theta0-fp32": (
         "PRMORL Diffusion, theta 0, float32",
         PRMORL,
