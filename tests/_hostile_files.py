@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import io
 import json
 import os
 import pickle
@@ -10,12 +11,17 @@ import shutil
 import struct
 import zipfile
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import pytest
+import torch as th
 
 from sb3_prmorl.cli import main
+
+#: Where a rewritten zip goes: a path or an in-memory file.
+OutputT = TypeVar("OutputT", Path, io.BytesIO)
 
 
 class RunsCommand:
@@ -28,13 +34,99 @@ class RunsCommand:
         return (os.system, (f"touch {self.marker}",))
 
 
+@dataclass(frozen=True)
+class Global:
+    """A global named exactly as written (``"posix.system"``), whatever the running Python would call it."""
+
+    name: str
+
+
+@dataclass(frozen=True)
+class Call:
+    """``function(*args)`` in a pickle: the function (a dotted name, or another call's result), its args, REDUCE."""
+
+    function: str | Call
+    args: tuple[Any, ...] = ()
+
+
+def crafted_pickle(value: Any) -> bytes:
+    """
+    A pickle of a tree of :class:`Call`, :class:`Global`, ``str``, ``bytes`` and ``tuple``, written opcode by
+    opcode, so that a file names the globals an attacker chooses, in the order they appear in ``value`` (a call's
+    function before its arguments). Its header says protocol 2, under which ``pickle`` maps Python 2 names.
+    """
+    out = bytearray(b"\x80\x02")
+
+    def write(item: Any) -> None:
+        if isinstance(item, Global):
+            module, name = item.name.rsplit(".", 1)
+            out.extend(b"c%s\n%s\n" % (module.encode(), name.encode()))
+        elif isinstance(item, Call):
+            write(Global(item.function) if isinstance(item.function, str) else item.function)
+            write(item.args)
+            out.extend(pickle.REDUCE)
+        elif isinstance(item, tuple):
+            out.extend(pickle.MARK)
+            for element in item:
+                write(element)
+            out.extend(pickle.TUPLE)
+        elif isinstance(item, (str, bytes)):
+            content, opcode = (item.encode(), pickle.BINUNICODE) if isinstance(item, str) else (item, pickle.BINBYTES)
+            out.extend(opcode + struct.pack("<I", len(content)) + content)
+        else:
+            raise TypeError(f"cannot write a {type(item).__name__}")
+
+    write(value)
+    return bytes(out + pickle.STOP)
+
+
+def marker_payloads(marker: Path) -> dict[str, Any]:
+    """
+    Call trees that create ``marker`` when unpickled, by the global each one names first: the builtins that
+    evaluate, import or open, and the library functions and classes that run a command or another pickle.
+    """
+    touch = f"touch {marker}"
+    create = f"open({str(marker)!r}, 'w').close()"
+    os_module = Call("builtins.__import__", ("os",))
+    system = Call("builtins.getattr", (os_module, "system"))
+    return {
+        "builtins.eval": Call("builtins.eval", (create,)),
+        "builtins.exec": Call("builtins.exec", (create,)),
+        "builtins.getattr": Call(system, (touch,)),
+        "builtins.__import__": (os_module, Call(system, (touch,))),
+        "builtins.open": Call("builtins.open", (str(marker), "w")),
+        "__builtin__.eval": Call("__builtin__.eval", (create,)),  # a Python 2 name, mapped to builtins
+        "operator.attrgetter": Call(Call(Call("operator.attrgetter", ("system",)), (os_module,)), (touch,)),
+        "functools.partial": Call(Call("functools.partial", (Global("os.system"), touch))),
+        "subprocess.check_call": Call("subprocess.check_call", (("touch", str(marker)),)),
+        "subprocess.Popen": Call("subprocess.Popen", (("touch", str(marker)),)),
+        "posix.system": Call("posix.system", (touch,)),
+        "os.system": Call("os.system", (touch,)),
+        "pickle.loads": Call("pickle.loads", (crafted_pickle(Call("os.system", (touch,))),)),
+    }
+
+
+def serialized_pickle(blob: bytes) -> dict[str, str]:
+    """The pickle ``blob`` the way SB3 writes a pickled attribute into a model's ``data`` JSON."""
+    return {":type:": "<class 'object'>", ":serialized:": base64.b64encode(blob).decode()}
+
+
 def serialized(value: Any) -> dict[str, str]:
     """``value`` the way SB3 writes a pickled attribute into a model's ``data`` JSON."""
-    return {":type:": "<class 'object'>", ":serialized:": base64.b64encode(pickle.dumps(value)).decode()}
+    return serialized_pickle(pickle.dumps(value))
 
 
-def rewrite_zip_entry(path: Path, entry: str, transform: Callable[[bytes], bytes], output: Path) -> Path:
-    """A copy of the zip ``path`` at ``output`` with ``entry`` replaced by ``transform(old content)``."""
+def torch_file_bytes(blob: bytes) -> bytes:
+    """A ``torch.save`` file (a zip) whose object pickle, ``data.pkl``, is ``blob``."""
+    saved, output = io.BytesIO(), io.BytesIO()
+    th.save({}, saved)
+    return rewrite_zip_entry(saved, "archive/data.pkl", lambda _: blob, output).getvalue()
+
+
+def rewrite_zip_entry(
+    path: Path | io.BytesIO, entry: str, transform: Callable[[bytes], bytes], output: OutputT
+) -> OutputT:
+    """A copy of the zip ``path`` (a file, or one in memory) at ``output`` with ``entry`` replaced by ``transform``."""
     with zipfile.ZipFile(path) as source, zipfile.ZipFile(output, "w") as target:
         for info in source.infolist():
             content = source.read(info.filename)

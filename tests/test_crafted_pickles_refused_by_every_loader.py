@@ -1,0 +1,140 @@
+"""Every loader of outside files refuses pickles that evaluate, import, open or run commands, and nothing runs.
+
+Each payload would create a marker file if its globals resolved; each loader must refuse it with an error that names
+the file and the payload's first global, before anything of it runs.
+"""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sb3_prmorl import PRMORL, MSEPolicy
+from sb3_prmorl.baselines import BCP, MOCQL, MORvS
+from sb3_prmorl.baselines.policies import MOCQLPolicy
+from sb3_prmorl.data.d4morl import load_d4morl
+from sb3_prmorl.data.loading import load_dataset
+from sb3_prmorl.data.pgmorl import load_pgmorl_policies
+from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_policy
+from tests._baseline_helpers import make_baseline
+from tests._core_helpers import small_model_file
+from tests._data_helpers import write_policy_folder
+from tests._hostile_files import (
+    crafted_pickle,
+    edit_model_data,
+    marker_payloads,
+    rewrite_zip_entry,
+    serialized_pickle,
+    torch_file_bytes,
+)
+
+ALGORITHMS = {"PRMORL": PRMORL, "BCP": BCP, "MORvS": MORvS, "MOCQL": MOCQL}
+PAYLOADS = list(marker_payloads(Path("marker")))
+
+#: A loader of a crafted file: ``(pickle, tmp_path, model files) -> (the load call, where the error says it is)``.
+Loader = Callable[[bytes, Path, dict[str, Path]], tuple[Callable[[], Any], str]]
+
+
+@pytest.fixture(scope="module")
+def model_files(tmp_path_factory) -> dict[str, Path]:
+    """A saved model of each algorithm, untrained."""
+    folder = tmp_path_factory.mktemp("models")
+    files = {"PRMORL": small_model_file(folder / "PRMORL.zip")}
+    for name in ("BCP", "MORvS", "MOCQL"):
+        make_baseline(name, n_trajectories=50).save(folder / f"{name}.zip")
+        files[name] = folder / f"{name}.zip"
+    return files
+
+
+def d4morl_file(load: Callable[[Path], Any]) -> Loader:
+    def crafted(blob: bytes, tmp_path: Path, model_files: dict[str, Path]) -> tuple[Callable[[], Any], str]:
+        path = tmp_path / "crafted.pkl"
+        path.write_bytes(blob)
+        return partial(load, path), "crafted.pkl: refusing"
+
+    return crafted
+
+
+def pgmorl_env_params(blob: bytes, tmp_path: Path, model_files: dict[str, Path]) -> tuple[Callable[[], Any], str]:
+    folder = tmp_path / "HalfCheetah-v2"
+    write_policy_folder(folder, n_policies=1, obs_dim=3, act_dim=2)
+    (folder / "EP_env_params_0.pkl").write_bytes(blob)
+    return partial(load_pgmorl_policies, folder), "EP_env_params_0.pkl: refusing"
+
+
+def model_attribute(algorithm: str) -> Loader:
+    def crafted(blob: bytes, tmp_path: Path, model_files: dict[str, Path]) -> tuple[Callable[[], Any], str]:
+        path = edit_model_data(
+            model_files[algorithm],
+            lambda data: data.update(observation_space=serialized_pickle(blob)),
+            tmp_path / "crafted.zip",
+        )
+        return partial(ALGORITHMS[algorithm].load, path), "crafted.zip, entry 'data', attribute 'observation_space'"
+
+    return crafted
+
+
+def model_tensor_entry(blob: bytes, tmp_path: Path, model_files: dict[str, Path]) -> tuple[Callable[[], Any], str]:
+    path = rewrite_zip_entry(
+        model_files["PRMORL"], "policy.pth", lambda _: torch_file_bytes(blob), tmp_path / "crafted.zip"
+    )
+    return partial(PRMORL.load, path), "crafted.zip, entry 'policy.pth': refusing"
+
+
+def policy_file(load: Callable[[Path], Any]) -> Loader:
+    def crafted(blob: bytes, tmp_path: Path, model_files: dict[str, Path]) -> tuple[Callable[[], Any], str]:
+        path = tmp_path / "crafted.pt"
+        path.write_bytes(torch_file_bytes(blob))
+        return partial(load, path), "crafted.pt: refusing"
+
+    return crafted
+
+
+LOADERS: dict[str, Loader] = {
+    "load_d4morl": d4morl_file(load_d4morl),
+    "load_dataset": d4morl_file(load_dataset),
+    "PGMORL env params": pgmorl_env_params,
+    **{f"{name}.load attribute": model_attribute(name) for name in ALGORITHMS},
+    "PRMORL.load tensor entry": model_tensor_entry,
+    "MSEPolicy.load": policy_file(MSEPolicy.load),
+    "MOCQLPolicy.load": policy_file(MOCQLPolicy.load),
+    "load_policy": policy_file(partial(load_policy, MSEPolicy)),
+}
+
+
+def torch_name(name: str) -> str:
+    """A global as torch's weights-only unpickler names it in its error: a builtin without its module."""
+    module, attribute = name.split(".", 1)
+    return attribute if module in ("builtins", "__builtin__") else name
+
+
+def assert_refused(load: Callable[[], Any], where: str, refused_global: str, marker: Path) -> None:
+    with pytest.raises(UnsafePickleError) as error:
+        load()
+    message = str(error.value)
+    assert where in message and f"the global '{refused_global}'" in message, message
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize("payload", PAYLOADS)
+def test_each_payload_runs_under_plain_pickle(payload, tmp_path):
+    """The payloads really run code when nothing stops them, so that their refusal below means something."""
+    marker = tmp_path / "ran"
+    result = pickle.loads(crafted_pickle(marker_payloads(marker)[payload]))
+    if isinstance(result, subprocess.Popen):
+        result.wait()
+    assert marker.exists()
+
+
+@pytest.mark.parametrize("payload", PAYLOADS)
+@pytest.mark.parametrize("loader", list(LOADERS))
+def test_loader_refuses_and_runs_nothing(loader, payload, tmp_path, model_files):
+    marker = tmp_path / "ran"
+    load, where = LOADERS[loader](crafted_pickle(marker_payloads(marker)[payload]), tmp_path, model_files)
+    assert_refused(load, where, torch_name(payload) if loader == "PRMORL.load tensor entry" else payload, marker)
