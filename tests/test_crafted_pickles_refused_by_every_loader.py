@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 
+import sb3_prmorl.policies
 from sb3_prmorl import PRMORL, MSEPolicy
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.baselines.policies import MOCQLPolicy
@@ -26,6 +27,7 @@ from tests._baseline_helpers import make_baseline
 from tests._core_helpers import small_model_file
 from tests._data_helpers import write_policy_folder
 from tests._hostile_files import (
+    Call,
     crafted_pickle,
     edit_model_data,
     marker_payloads,
@@ -138,3 +140,13 @@ def test_loader_refuses_and_runs_nothing(loader, payload, tmp_path, model_files)
     marker = tmp_path / "ran"
     load, where = LOADERS[loader](crafted_pickle(marker_payloads(marker)[payload]), tmp_path, model_files)
     assert_refused(load, where, torch_name(payload) if loader == "PRMORL.load tensor entry" else payload, marker)
+
+
+def test_a_class_the_package_imports_is_not_the_packages(monkeypatch, tmp_path, model_files):
+    # As if a module of the package did `from subprocess import Popen`: the name resolves in the package's
+    # namespace, but the class is not one of the package's own.
+    monkeypatch.setattr(sb3_prmorl.policies, "Popen", subprocess.Popen, raising=False)
+    marker = tmp_path / "ran"
+    blob = crafted_pickle(Call("sb3_prmorl.policies.Popen", (("touch", str(marker)),)))
+    load, where = model_attribute("PRMORL")(blob, tmp_path, model_files)
+    assert_refused(load, where, "sb3_prmorl.policies.Popen", marker)

@@ -154,7 +154,9 @@ def model_global(module: str, name: str) -> Any:
     if not isinstance(value, type):
         return None  # a function: never called from a file
     if own:
-        return value
+        # Only a class defined there, as pickle names it: a package module's namespace also holds the classes it
+        # imports (`from subprocess import Popen` would make sb3_prmorl.<module>.Popen resolve).
+        return value if value.__module__ == module else None
     import torch as th
     from gymnasium import spaces
 
