@@ -1,0 +1,81 @@
+"""The actor loss (Eq. 14) on a hand-built batch and critic: ``mean[-(1 - w_bc) lambda w . Q + w_bc eta L_bc]``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+from torch import nn
+
+from sb3_prmorl import PRMORL
+from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+
+ETA = 2.0
+PREFERENCES = th.tensor([[1.0, 0.0], [0.5, 0.5], [0.2, 0.8], [0.9, 0.1]])
+
+
+class ActionCritic(nn.Module):
+    """Two members whose value vectors are positive affine functions of the action, times ``scale``."""
+
+    def __init__(self, scale: float) -> None:
+        super().__init__()
+        self.scale = scale
+
+    def forward(self, inputs: th.Tensor, members: slice = slice(None), detach_params: bool = False) -> th.Tensor:
+        action = inputs[:, -1:]
+        first = th.cat((3.0 + action, 2.0 - action), dim=1)
+        second = th.cat((1.0 + 2.0 * action, 5.0 - action), dim=1)
+        return self.scale * th.stack((first, second))[members]
+
+
+@pytest.fixture(scope="module")
+def model() -> PRMORL:
+    return PRMORL(
+        "MSEPolicy",
+        dataset=tradeoff_dataset(50),
+        bc_scale=ETA,
+        use_bf16=False,
+        seed=0,
+        policy_kwargs=small_policy_kwargs("MSEPolicy"),
+    )
+
+
+def actor_loss(model: PRMORL, critic_scale: float, bc_weights: list[float]):
+    """``_actor_loss`` on the dataset's first four transitions at :data:`PREFERENCES`, and the actor's actions."""
+    model.critic = ActionCritic(critic_scale)
+    batch = model.replay_buffer.gather(th.arange(4))._replace(
+        preferences=PREFERENCES, bc_weights=th.tensor(bc_weights).unsqueeze(1)
+    )
+    conditions = model._conditions(batch.observations, batch.preferences, batch.bc_weights)
+    with th.no_grad():
+        loss, bc_loss, scale = model._actor_loss(batch, conditions)
+        actions = model.actor.sample(conditions)
+    return loss.item(), bc_loss.item(), scale.item(), actions.numpy(), batch.actions.numpy()
+
+
+def first_member_utilities(actions: np.ndarray, critic_scale: float) -> np.ndarray:
+    """``w . Q_0(s, a)`` of :class:`ActionCritic`: the first member scores the actor (TD3+BC)."""
+    values = critic_scale * np.concatenate((3.0 + actions, 2.0 - actions), axis=1)
+    return (values * PREFERENCES.numpy()).sum(axis=1)
+
+
+@pytest.mark.parametrize("critic_scale", [1.0, 1000.0])
+def test_lambda_makes_the_q_term_scale_free(model, critic_scale):
+    # With w_bc = 0 the loss is -mean(w . Q) / mean|w . Q|: -1 for positive values, however large they are.
+    loss, _, scale, actions, _ = actor_loss(model, critic_scale, [0.0] * 4)
+    assert scale == pytest.approx(1.0 / first_member_utilities(actions, critic_scale).mean(), rel=1e-5)
+    assert loss == pytest.approx(-1.0, rel=1e-5)
+
+
+def test_each_row_weighs_q_by_one_minus_w_bc_and_bc_by_w_bc(model):
+    bc_weights = np.array([0.2, 0.5, 0.9, 1.0])
+    loss, bc_loss, scale, actions, data_actions = actor_loss(model, 10.0, bc_weights.tolist())
+    utilities = first_member_utilities(actions, 10.0)
+    behaviour_cloning = ((actions - data_actions) ** 2).mean(axis=1)
+    q_term, bc_term = -scale * utilities, ETA * behaviour_cloning
+    expected = np.mean((1.0 - bc_weights) * q_term + bc_weights * bc_term)
+    swapped = np.mean(bc_weights * q_term + (1.0 - bc_weights) * bc_term)
+    assert abs(expected - swapped) > 0.1, "the batch should tell the two weightings apart"
+    assert scale == pytest.approx(1.0 / np.abs(utilities).mean(), rel=1e-5)
+    assert bc_loss == pytest.approx(behaviour_cloning.mean(), rel=1e-5)
+    assert loss == pytest.approx(expected, rel=1e-5)
