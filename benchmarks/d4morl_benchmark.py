@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
-from sb3_prmorl import PRMORL
+from sb3_prmorl import PRMORL, paper_settings
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.cli import behaviour_row
@@ -75,9 +75,6 @@ DATASETS: dict[str, tuple[str, str, str]] = {
     "swimmer-amateur": ("MO-Swimmer-v2", "Swimmer-v2", "amateur"),
     "swimmer-expert": ("MO-Swimmer-v2", "Swimmer-v2", "expert"),
 }
-
-#: SPEC's eta of the PRMORL regularisers on D4MORL.
-D4MORL_ETA = {"DiffusionPolicy": 100.0, "CVAEPolicy": 200.0, "MSEPolicy": 50.0}
 
 #: The paper's Table 1 (hypervolume, in the units of :data:`HV_UNITS`), columns as :data:`METHODS` plus "B".
 PAPER_HV: dict[str, dict[str, float]] = {
@@ -546,16 +543,16 @@ def missing_cells(specs: Sequence[CellSpec], out: Path) -> list[str]:
 # --- main -----------------------------------------------------------------------------------------------------
 
 
-def d4morl_model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[str, Any]:
+def d4morl_model_kwargs(method: str, quality: str, diffusion_candidates: int, paper: bool = False) -> dict[str, Any]:
     """
-    SPEC's settings: PRMORL's eta per regulariser, theta 0 except Diffusion on amateur data (1), and the number
-    of actions the Diffusion policy samples per state when acting.
+    A PRMORL method's settings: the library's defaults, or with ``paper`` the paper's for this regulariser and
+    data (:func:`sb3_prmorl.paper_settings`: theta 1 for Diffusion on amateur data, the paper's w_hat input, ...),
+    and the number of actions the Diffusion policy samples per state when acting.
     """
     _, model_class, policy = METHODS[method]
     if model_class != "PRMORL":
         return {}
-    theta = 1.0 if policy == "DiffusionPolicy" and quality == "amateur" else 0.0
-    kwargs: dict[str, Any] = {"theta": theta, "bc_scale": D4MORL_ETA[policy]}
+    kwargs: dict[str, Any] = paper_settings(policy, f"d4morl-{quality}") if paper else {}
     if policy == "DiffusionPolicy":
         kwargs["n_action_candidates"] = diffusion_candidates
     return kwargs

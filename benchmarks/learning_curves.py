@@ -53,7 +53,7 @@ from d4morl_benchmark import (
     machine_info,
 )
 
-from sb3_prmorl import PAPER_SETTINGS, PRMORL
+from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.baselines import BCP, MORvS
 from sb3_prmorl.cli import behaviour_row
@@ -64,12 +64,14 @@ from sb3_prmorl.preferences import evaluation_preferences
 #: Method name -> (label, model class, policy, constructor arguments beyond SPEC's per-regulariser ones).
 METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "mse": ("PRMORL MSE", PRMORL, "MSEPolicy", {}),
-    "mse-paper": ("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", dict(PAPER_SETTINGS)),
+    "mse-paper": ("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", {}),
     "mse-delay1": ("PRMORL MSE, policy_delay 1", PRMORL, "MSEPolicy", {"policy_delay": 1}),
     "mse-eta10": ("PRMORL MSE, eta 10", PRMORL, "MSEPolicy", {"bc_scale": 10.0}),
     "mse-bf16": ("PRMORL MSE, bf16", PRMORL, "MSEPolicy", {"use_bf16": True}),
     "cvae": ("PRMORL CVAE", PRMORL, "CVAEPolicy", {}),
+    "cvae-paper": ("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", {}),
     "diffusion": ("PRMORL Diffusion", PRMORL, "DiffusionPolicy", {}),
+    "diffusion-paper": ("PRMORL Diffusion, paper settings", PRMORL, "DiffusionPolicy", {}),
     "diffusion-theta0": ("PRMORL Diffusion, theta 0", PRMORL, "DiffusionPolicy", {"theta": 0.0}),
     "diffusion-theta0-delay1": (
         "PRMORL Diffusion, theta 0, policy_delay 1",
@@ -104,8 +106,12 @@ DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
 
 
 def model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[str, Any]:
-    """SPEC's settings of the base method (:func:`d4morl_model_kwargs`), overridden by the variant's own."""
-    return {**d4morl_model_kwargs(BASE_METHOD[method], quality, diffusion_candidates), **METHODS[method][3]}
+    """
+    The library's defaults of the base method (the paper's settings for a ``-paper`` variant; see
+    :func:`d4morl_model_kwargs`), overridden by the variant's own.
+    """
+    paper = method.endswith("-paper")
+    return {**d4morl_model_kwargs(BASE_METHOD[method], quality, diffusion_candidates, paper), **METHODS[method][3]}
 
 
 def evaluate_checkpoint(
@@ -307,7 +313,7 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
                 f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {PAPER_HV[name][BASE_METHOD[method]]}"
             )
         lines.append(f"| {name} | " + " | ".join(row) + " |")
-    write_text_atomic(args.out.parent / "d4morl_table.md", "\n".join(lines) + "\n")
+    write_text_atomic(args.table, "\n".join(lines) + "\n")
 
 
 def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argparse.Namespace) -> None:
@@ -367,6 +373,7 @@ def main() -> None:
     parser.add_argument("--diffusion-final-candidates", type=int, default=50, help="at the last checkpoint")
     parser.add_argument("--threads", type=int, default=1, help="torch threads per cell")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves"))
+    parser.add_argument("--table", type=Path, default=Path("benchmarks/results/d4morl_table.md"), help="the table")
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/learning_curves"), help="model files")
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
     parser.add_argument("--allow-dirty", action="store_true", help="run on a library tree with uncommitted changes")

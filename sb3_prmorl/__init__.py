@@ -17,8 +17,9 @@ from sb3_prmorl.data import (
 from sb3_prmorl.envs import make_env, register_envs
 from sb3_prmorl.evaluation import ParetoFrontCallback, ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.metrics import expected_utility, hypervolume, non_dominated, pareto_front, sparsity
+from sb3_prmorl.paper import PAPER_SETTINGS, paper_settings
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy
-from sb3_prmorl.prmorl import PAPER_SETTINGS, PRMORL
+from sb3_prmorl.prmorl import PRMORL
 from sb3_prmorl.rollout import EpisodeBatch, run_episodes
 from sb3_prmorl.version import __version__
 
@@ -47,6 +48,7 @@ __all__ = [
     "hypervolume",
     "load_dataset",
     "make_env",
+    "paper_settings",
     "non_dominated",
     "pareto_front",
     "register_envs",

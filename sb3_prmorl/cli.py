@@ -15,8 +15,9 @@ from sb3_prmorl.data.dataset import DatasetError, MODataset
 from sb3_prmorl.data.loading import load_dataset
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
+from sb3_prmorl.paper import PAPER_SETTINGS
 from sb3_prmorl.preferences import evaluation_preferences
-from sb3_prmorl.prmorl import PAPER_SETTINGS, PRMORL
+from sb3_prmorl.prmorl import PRMORL
 from sb3_prmorl.threads import configure_torch_threads
 
 POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}

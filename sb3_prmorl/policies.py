@@ -220,6 +220,10 @@ class PRMORLPolicy(BasePolicy):
     default_bc_scale: ClassVar[float]
     #: The default gradient-norm clip (SPEC).
     default_max_grad_norm: ClassVar[float] = 100.0
+    #: The default Adam learning rate of actor and critic (the paper's 3e-4).
+    default_learning_rate: ClassVar[float] = 3e-4
+    #: The default number of critic updates per actor update (the paper's 2).
+    default_policy_delay: ClassVar[int] = 2
 
     def __init__(
         self,
@@ -399,6 +403,11 @@ class DiffusionPolicy(PRMORLPolicy):
     actor_target_update = "ema"
     default_bc_scale = 100.0
     default_max_grad_norm = 5.0
+    # At CPU budgets the diffusion behaviour model is what learns slowly: an actor update at every critic step and
+    # a rate of 1e-3 let it reach the data's front within 10,000 steps (README, "Where this differs"). The paper's
+    # 3e-4 and 2 stay reachable through PAPER_SETTINGS.
+    default_learning_rate = 1e-3
+    default_policy_delay = 1
 
     def __init__(self, *args: Any, n_action_candidates: int = 50, **kwargs: Any) -> None:
         self.n_action_candidates = n_action_candidates

@@ -19,14 +19,6 @@ from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPo
 from sb3_prmorl.precision import bf16_is_fast
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, preference_features
 
-#: The settings of the paper and the authors' code where this library's defaults differ (see the README's
-#: "Where this differs" for the measurements behind each): ``PRMORL(policy, env, dataset=..., **PAPER_SETTINGS)``.
-PAPER_SETTINGS: dict[str, Any] = {
-    "preference_input": "augmented",  # the networks see w_hat = ((1 - w_bc) w, w_bc)
-    "lr_decay_steps": 1_000_000,  # cosine decay over the paper's 1e6 gradient steps
-    "policy_delay": 2,
-}
-
 
 class PRMORL(OfflineMOAlgorithm):
     """
@@ -48,7 +40,8 @@ class PRMORL(OfflineMOAlgorithm):
     :param dataset: the offline data: an :class:`~sb3_prmorl.data.MODataset` or a path to a dataset file
         (the format is detected). May be left out to build a model that is given data later
         (:meth:`set_dataset`), for example after :meth:`load`.
-    :param learning_rate: Adam learning rate of actor and critic, a float or an SB3 schedule
+    :param learning_rate: Adam learning rate of actor and critic, a float or an SB3 schedule; ``None`` takes the
+        policy's default (``default_learning_rate``: Diffusion 1e-3, others 3e-4)
     :param lr_decay_steps: decay a float ``learning_rate`` to 0 along a cosine over this many gradient steps
         (however they are split into ``learn`` calls); ``None`` keeps it constant
     :param batch_size: transitions per gradient step
@@ -63,7 +56,8 @@ class PRMORL(OfflineMOAlgorithm):
     :param preference_input: how the networks see the preference and w_bc: ``"separate"`` feeds ``(w, w_bc)``,
         ``"augmented"`` the paper's ``w_hat = ((1 - w_bc) w, w_bc)`` (see
         :func:`~sb3_prmorl.preferences.preference_features`)
-    :param policy_delay: one actor (and target) update every ``policy_delay`` critic updates
+    :param policy_delay: one actor (and target) update every ``policy_delay`` critic updates; ``None`` takes the
+        policy's default (``default_policy_delay``: Diffusion 1, others 2)
     :param max_grad_norm: gradient-norm clip of actor and critic; ``None`` takes the policy's default
         (Diffusion 5, others 100)
     :param n_critics: size of the critic ensemble
@@ -99,7 +93,7 @@ class PRMORL(OfflineMOAlgorithm):
         policy: str | type[PRMORLPolicy],
         env: GymEnv | str | None = None,
         dataset: MODataset | str | os.PathLike | None = None,
-        learning_rate: float | Schedule = 3e-4,
+        learning_rate: float | Schedule | None = None,
         lr_decay_steps: int | None = None,
         batch_size: int = 256,
         tau: float = 0.005,
@@ -109,7 +103,7 @@ class PRMORL(OfflineMOAlgorithm):
         bc_weight_min: float = 0.2,
         default_bc_weight: float = 0.5,
         preference_input: str = "separate",
-        policy_delay: int = 2,
+        policy_delay: int | None = None,
         max_grad_norm: float | None = None,
         n_critics: int = 2,
         n_diffusion_steps: int = 5,
@@ -126,6 +120,12 @@ class PRMORL(OfflineMOAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
+        # An unknown name gets the base defaults here and SB3's error below.
+        policy_class = self.policy_aliases.get(policy, PRMORLPolicy) if isinstance(policy, str) else policy
+        if learning_rate is None:
+            learning_rate = policy_class.default_learning_rate
+        if policy_delay is None:
+            policy_delay = policy_class.default_policy_delay
         super().__init__(
             policy,
             env,
