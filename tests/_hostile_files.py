@@ -9,8 +9,9 @@ import os
 import pickle
 import shutil
 import struct
+import sys
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
@@ -49,11 +50,28 @@ class Call:
     args: tuple[Any, ...] = ()
 
 
+@dataclass(frozen=True)
+class New:
+    """``cls.__new__(cls, *args)`` in a pickle (NEWOBJ): how protocol 2 rebuilds an object without calling it."""
+
+    cls: str
+    args: tuple[Any, ...] = ()
+
+
+@dataclass(frozen=True)
+class Build:
+    """``target`` given ``state`` in a pickle (BUILD): its ``__setstate__``, else an update of its attributes."""
+
+    target: Any
+    state: Any
+
+
 def crafted_pickle(value: Any) -> bytes:
     """
-    A pickle of a tree of :class:`Call`, :class:`Global`, ``str``, ``bytes`` and ``tuple``, written opcode by
-    opcode, so that a file names the globals an attacker chooses, in the order they appear in ``value`` (a call's
-    function before its arguments). Its header says protocol 2, under which ``pickle`` maps Python 2 names.
+    A pickle of a tree of :class:`Call`, :class:`New`, :class:`Build`, :class:`Global`, ``str``, ``bytes``,
+    ``int``, ``None``, ``tuple`` and ``dict``, written opcode by opcode, so that a file names the globals an attacker
+    chooses, in the order they appear in ``value`` (a call's function before its arguments). Its header says
+    protocol 2, under which ``pickle`` maps Python 2 names.
     """
     out = bytearray(b"\x80\x02")
 
@@ -65,14 +83,32 @@ def crafted_pickle(value: Any) -> bytes:
             write(Global(item.function) if isinstance(item.function, str) else item.function)
             write(item.args)
             out.extend(pickle.REDUCE)
+        elif isinstance(item, New):
+            write(Global(item.cls))
+            write(item.args)
+            out.extend(pickle.NEWOBJ)
+        elif isinstance(item, Build):
+            write(item.target)
+            write(item.state)
+            out.extend(pickle.BUILD)
         elif isinstance(item, tuple):
             out.extend(pickle.MARK)
             for element in item:
                 write(element)
             out.extend(pickle.TUPLE)
+        elif isinstance(item, dict):
+            out.extend(pickle.EMPTY_DICT + pickle.MARK)
+            for key, element in item.items():
+                write(key)
+                write(element)
+            out.extend(pickle.SETITEMS)
         elif isinstance(item, (str, bytes)):
             content, opcode = (item.encode(), pickle.BINUNICODE) if isinstance(item, str) else (item, pickle.BINBYTES)
             out.extend(opcode + struct.pack("<I", len(content)) + content)
+        elif isinstance(item, int):
+            out.extend(pickle.BININT + struct.pack("<i", item))
+        elif item is None:
+            out.extend(pickle.NONE)
         else:
             raise TypeError(f"cannot write a {type(item).__name__}")
 
@@ -104,6 +140,26 @@ def marker_payloads(marker: Path) -> dict[str, Any]:
         "os.system": Call("os.system", (touch,)),
         "pickle.loads": Call("pickle.loads", (crafted_pickle(Call("os.system", (touch,))),)),
     }
+
+
+#: The module that the ``planted_module`` fixture plants, and an env id that makes gymnasium import it: a loader that
+#: makes an env of an id from a file imports any module on the path.
+PLANTED_MODULE = "planted_mod"
+PLANTED_ENV_ID = f"{PLANTED_MODULE}:X-v0"
+
+
+@pytest.fixture(name="planted_module")
+def planted_module_fixture(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """
+    The fixture ``planted_module`` (import this function to use it): the module :data:`PLANTED_MODULE` first on
+    ``sys.path``, which creates a marker file when it is imported, as an attacker's module anywhere on the path would
+    run; yields the marker, which must not exist after a load.
+    """
+    marker = tmp_path / "planted_module_imported"
+    (tmp_path / f"{PLANTED_MODULE}.py").write_text(f"open({str(marker)!r}, 'w').close()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield marker
+    sys.modules.pop(PLANTED_MODULE, None)  # so that the next test's import runs the module again
 
 
 def serialized_pickle(blob: bytes) -> dict[str, str]:
