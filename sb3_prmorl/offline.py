@@ -556,7 +556,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
     @classmethod
     def _check_model_data(cls, name: str, data: dict[str, Any]) -> None:
-        """Refuse the saved attributes of another library, another class or a newer version."""
+        """Refuse the saved attributes of another library, another class or a newer version, or with an env."""
         if "prmorl_format_version" not in data:
             raise ValueError(f"{name} is not an sb3-prmorl model (an SB3 model of another algorithm?)")
         saved_class = data.get("algorithm_name")
@@ -570,6 +570,9 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
                 f"{name} was saved by a newer sb3-prmorl (model format {version}, this version reads up to "
                 f"{MODEL_FORMAT_VERSION})"
             )
+        if "env" in data:
+            # SB3 never saves the env, and its load makes an env of a saved id: gymnasium imports the id's module.
+            raise ValueError(f"{name}: its 'data' entry holds an 'env', which no saved model has; refusing to make it")
 
 
 def _is_whole_zip(content: bytes) -> bool:

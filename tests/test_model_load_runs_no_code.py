@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import sys
 
 import numpy as np
 import pytest
@@ -11,7 +12,16 @@ import torch as th
 from sb3_prmorl import PRMORL, MSEPolicy
 from sb3_prmorl.data.safe_pickle import load_policy
 from tests._core_helpers import small_model_file, small_policy_kwargs, tradeoff_dataset
-from tests._hostile_files import RunsCommand, assert_cli_error, edit_model_data, rewrite_zip_entry, serialized
+from tests._hostile_files import (
+    PLANTED_ENV_ID,
+    PLANTED_MODULE,
+    RunsCommand,
+    assert_cli_error,
+    edit_model_data,
+    planted_module_fixture,  # noqa: F401 (the fixture planted_module)
+    rewrite_zip_entry,
+    serialized,
+)
 
 SYSTEM = r"'(posix|os|nt)\.system'"
 
@@ -37,6 +47,16 @@ def test_crafted_attribute_is_refused_and_does_not_run(attribute, model_file, tm
         PRMORL.load(io.BytesIO(crafted.read_bytes()))  # an open file is checked the same way
     assert_cli_error(capsys, ["evaluate", str(crafted)], "crafted.zip", f"attribute '{attribute}'", "system")
     assert not marker.exists()
+
+
+@pytest.mark.parametrize("saved", ["text", "pickled"])
+def test_a_saved_env_is_refused_and_not_made(saved, model_file, tmp_path, planted_module):
+    # SB3 never saves the env; its load would make an env of a saved id, importing the id's module.
+    env = PLANTED_ENV_ID if saved == "text" else serialized(PLANTED_ENV_ID)
+    crafted = edit_model_data(model_file, lambda data: data.update(env=env), tmp_path / "crafted.zip")
+    with pytest.raises(ValueError, match=r"crafted.zip: its 'data' entry holds an 'env'"):
+        PRMORL.load(crafted)
+    assert not planted_module.exists() and PLANTED_MODULE not in sys.modules
 
 
 def test_a_replaced_attribute_is_not_read(model_file, tmp_path):
