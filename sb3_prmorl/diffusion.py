@@ -154,20 +154,28 @@ class GaussianDiffusion(nn.Module):
         time_embedding = self.denoiser.embed_steps(self.n_steps, actions.device)[steps]
         return F.mse_loss(self.denoiser(noisy, time_embedding, condition), noise, reduction="none").mean(dim=1)
 
-    def sample(self, condition: th.Tensor) -> th.Tensor:
+    def sample(self, condition: th.Tensor, noise: th.Tensor | None = None) -> th.Tensor:
         """
         Run the reverse chain from Gaussian noise; differentiable with respect to the denoiser.
 
         :param condition: shape ``(batch, condition_dim)``
+        :param noise: the chain's standard normal draws in the order it uses them, shape
+            ``(batch, n_steps, action_dim)``: ``noise[:, 0]`` is the starting ``x_T``, ``noise[:, i]`` the noise
+            added after the ``i``-th denoising step (the last step adds none). ``None`` draws them from torch's
+            generator.
         :return: actions, shape ``(batch, action_dim)``
         """
         batch = condition.shape[0]
-        x = th.randn(batch, self.action_dim, device=condition.device)
+        x = th.randn(batch, self.action_dim, device=condition.device) if noise is None else noise[:, 0]
         time_table = self.denoiser.embed_steps(self.n_steps, condition.device)
-        for step in reversed(range(self.n_steps)):
+        for index, step in enumerate(reversed(range(self.n_steps))):
             epsilon = self.denoiser(x, time_table[step].expand(batch, -1), condition)
             x0 = self.sqrt_recip_alphas_cumprod[step] * x - self.sqrt_recipm1_alphas_cumprod[step] * epsilon
             x0 = x0.clamp(-self.max_action, self.max_action)
             mean = self.posterior_mean_coef1[step] * x0 + self.posterior_mean_coef2[step] * x
-            x = mean if step == 0 else mean + self.posterior_log_std[step].exp() * th.randn_like(x)
+            if step == 0:
+                x = mean
+            else:
+                draw = th.randn_like(x) if noise is None else noise[:, index + 1]
+                x = mean + self.posterior_log_std[step].exp() * draw
         return x.clamp(-self.max_action, self.max_action)

@@ -188,9 +188,17 @@ class CVAEActor(nn.Module):
 class DiffusionActor(GaussianDiffusion):
     """A diffusion policy over actions conditioned on ``[state, w_hat]``; its BC term is the epsilon loss."""
 
-    def sample(self, condition: th.Tensor, deterministic: bool = False) -> th.Tensor:  # type: ignore[override]
-        """One action per row from the reverse chain (the chain is stochastic either way)."""
-        return super().sample(condition)
+    def sample(  # type: ignore[override]
+        self, condition: th.Tensor, deterministic: bool = False, noise: th.Tensor | None = None
+    ) -> th.Tensor:
+        """
+        One action per row from the reverse chain (the chain is stochastic either way).
+
+        :param condition: shape ``(batch, condition_dim)``
+        :param deterministic: ignored
+        :param noise: the chain's draws (see :meth:`GaussianDiffusion.sample`); ``None`` draws them
+        """
+        return super().sample(condition, noise)
 
     def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Per-sample epsilon-prediction loss, shape ``(batch,)``."""
@@ -413,15 +421,45 @@ class DiffusionPolicy(PRMORLPolicy):
     #: (measured on 2 cores: 505 states x 50 candidates in one call ran 2.7x slower than in chunks of 32 states).
     candidate_rows_per_call: ClassVar[int] = 2048
 
-    def act(self, conditions: th.Tensor, preferences: th.Tensor, deterministic: bool = True) -> th.Tensor:
+    def act(
+        self,
+        conditions: th.Tensor,
+        preferences: th.Tensor,
+        deterministic: bool = True,
+        noise: th.Tensor | None = None,
+    ) -> th.Tensor:
+        """
+        Actions in ``[-1, 1]``: the best of ``n_action_candidates`` sampled actions per state (see the class).
+
+        :param conditions: ``[normalised state, preference features]``, shape ``(batch, condition_dim)``
+        :param preferences: the objective preferences ``w``, shape ``(batch, n_objectives)``
+        :param deterministic: keep the best candidate, rather than sample one by the softmax of the scores
+        :param noise: the reverse chains' standard normal draws, shape
+            ``(batch, n_action_candidates, n_steps, action_dim)`` (the order of :meth:`GaussianDiffusion.sample`);
+            ``None`` draws them from torch's generator
+        """
+        states_per_call = max(1, self.candidate_rows_per_call // self.n_action_candidates)
+        if conditions.shape[0] <= states_per_call:
+            return self.act_in_one_call(conditions, preferences, deterministic, noise)
+        rows = [slice(start, start + states_per_call) for start in range(0, len(conditions), states_per_call)]
+        return th.cat(
+            [
+                self.act_in_one_call(conditions[r], preferences[r], deterministic, None if noise is None else noise[r])
+                for r in rows
+            ]
+        )
+
+    def act_in_one_call(
+        self,
+        conditions: th.Tensor,
+        preferences: th.Tensor,
+        deterministic: bool = True,
+        noise: th.Tensor | None = None,
+    ) -> th.Tensor:
+        """:meth:`act` with every candidate of every state in one reverse chain and one critic call."""
         batch, n = conditions.shape[0], self.n_action_candidates
-        states_per_call = max(1, self.candidate_rows_per_call // n)
-        if batch > states_per_call:
-            chunks = zip(conditions.split(states_per_call), preferences.split(states_per_call), strict=True)
-            return th.cat([self.act(c, p, deterministic) for c, p in chunks])
-        # All candidates of these states in one reverse chain and one critic call.
         repeated = conditions.repeat_interleave(n, dim=0)
-        candidates = self.actor.sample(repeated)
+        candidates = self.actor.sample(repeated, noise=None if noise is None else noise.flatten(0, 1))
         # Scored in float32 even under bfloat16 autocast: a state's candidates differ in value by about 0.5 on a
         # scale of 100, where bfloat16's 8-bit mantissa steps by 0.5, so bf16 scores choose almost at random among
         # the best (measured on a trained HalfCheetah policy: 45% of choices agree with float32 scoring; 93% with
