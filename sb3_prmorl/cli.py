@@ -1,4 +1,4 @@
-"""The ``sb3-prmorl`` command line: train, evaluate, adapt, collect, info and plot."""
+"""The ``sb3-prmorl`` command line: train, evaluate, adapt, export, collect, info and plot."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import numpy as np
 from sb3_prmorl.data.dataset import DatasetError, MODataset
 from sb3_prmorl.data.loading import load_dataset
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
+from sb3_prmorl.export import describe_inputs
 from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
 from sb3_prmorl.preferences import evaluation_preferences
 from sb3_prmorl.prmorl import PAPER_SETTINGS, PRMORL
@@ -201,6 +202,14 @@ def cmd_adapt(args: argparse.Namespace) -> None:
     )
 
 
+def cmd_export(args: argparse.Namespace) -> None:
+    """Write a saved model's deterministic acting as an ONNX graph."""
+    model = _load_model(args.model)
+    output = Path(args.output) if args.output else Path(args.model).with_suffix(".onnx")
+    path = model.export_onnx(output)
+    print(f"wrote {path}: {type(model.policy).__name__}, float32, inputs {describe_inputs(model)}, output action")
+
+
 def cmd_collect(args: argparse.Namespace) -> None:
     """Regenerate a D4MORL-style dataset with the PGMORL behaviour policies."""
     from sb3_prmorl.data.collect import collect_d4morl
@@ -315,6 +324,11 @@ def build_parser() -> argparse.ArgumentParser:
     adapt.add_argument("--output", help="where to save the adapted model (default: overwrite MODEL)")
     _add_threads_argument(adapt)
     adapt.set_defaults(func=cmd_adapt)
+
+    export = commands.add_parser("export", help="write a saved model's acting as an ONNX graph (the onnx extra)")
+    export.add_argument("model", help="model .zip")
+    export.add_argument("--output", help="the .onnx file to write (default: MODEL with the suffix .onnx)")
+    export.set_defaults(func=cmd_export)
 
     collect = commands.add_parser("collect", help="regenerate a D4MORL-style dataset from PGMORL policies")
     collect.add_argument("--env", default="MO-HalfCheetah-v2")

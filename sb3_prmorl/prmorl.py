@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -14,6 +15,7 @@ from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
 from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.evaluation import resolve_bc_weights
+from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.precision import bf16_is_fast
@@ -404,6 +406,22 @@ class PRMORL(OfflineMOAlgorithm):
             )
         self.bc_weights = table
         return adapted
+
+    def export_onnx(self, path: str | os.PathLike[str]) -> Path:
+        """
+        Write the deterministic acting of :meth:`predict` as an ONNX graph, in float32 (needs the ``onnx`` extra).
+
+        Inputs: ``observation`` (raw, ``(batch, obs_dim)``), ``preference`` (``(batch, n_objectives)``, rows
+        normalised inside), ``bc_weight`` (``(batch,)``) and, for the Diffusion policy, ``noise``
+        (``(batch, n_action_candidates, n_diffusion_steps, act_dim)``, standard normal); output ``action`` in the
+        env's bounds. Details in :mod:`sb3_prmorl.export`.
+
+        :param path: the ``.onnx`` file to write
+        :return: the path written
+        :raises ValueError: for a policy class whose acting the graph cannot reproduce
+        :raises ImportError: when ``onnx`` or ``onnxscript`` is missing
+        """
+        return export_onnx(self, path)
 
     # --- saving -------------------------------------------------------------------------------------------
 
