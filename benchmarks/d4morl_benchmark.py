@@ -368,11 +368,12 @@ def load_results(out: Path, specs: Iterable[CellSpec]) -> dict[tuple[str, str, s
 
 
 def front_metrics(result: ParetoFrontResult) -> dict[str, Any]:
-    """A front's Hv, Sp, EU and per-preference mean returns (rounded), as a cell records them."""
+    """A front's Hv, Sp, EU, EUM and per-preference mean returns (rounded), as a cell records them."""
     return {
         "hypervolume": result.hypervolume,
         "sparsity": result.sparsity,
         "expected_utility": result.expected_utility,
+        "expected_utility_max": result.expected_utility_max,
         "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
     }
 

@@ -16,7 +16,15 @@ from sb3_prmorl.data import (
 )
 from sb3_prmorl.envs import make_env, register_envs
 from sb3_prmorl.evaluation import ParetoFrontCallback, ParetoFrontResult, evaluate_pareto_front
-from sb3_prmorl.metrics import expected_utility, hypervolume, non_dominated, pareto_front, sparsity
+from sb3_prmorl.metrics import (
+    expected_utility,
+    expected_utility_max,
+    hypervolume,
+    maximum_utility_loss,
+    non_dominated,
+    pareto_front,
+    sparsity,
+)
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy
 from sb3_prmorl.prmorl import PAPER_SETTINGS, PRMORL
 from sb3_prmorl.rollout import EpisodeBatch, run_episodes
@@ -44,9 +52,11 @@ __all__ = [
     "embedded_dataset_path",
     "evaluate_pareto_front",
     "expected_utility",
+    "expected_utility_max",
     "hypervolume",
     "load_dataset",
     "make_env",
+    "maximum_utility_loss",
     "non_dominated",
     "pareto_front",
     "register_envs",

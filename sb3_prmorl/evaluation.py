@@ -21,7 +21,14 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_prmorl._io import atomic_path, write_text_atomic
-from sb3_prmorl.metrics import expected_utility, hypervolume, pareto_front, sparsity
+from sb3_prmorl.metrics import (
+    expected_utility,
+    expected_utility_max,
+    hypervolume,
+    maximum_utility_loss,
+    pareto_front,
+    sparsity,
+)
 from sb3_prmorl.preferences import check_preferences, evaluation_preferences
 from sb3_prmorl.rollout import EpisodeBatch, run_episodes
 
@@ -242,7 +249,9 @@ class ParetoFrontResult:
     :param front: the non-dominated mean returns, sorted by the first objective
     :param hypervolume: hypervolume of the mean returns against ``ref_point``
     :param sparsity: sparsity of the non-dominated mean returns
-    :param expected_utility: mean over preferences of ``w . R(w)``
+    :param expected_utility: the paper's EU, mean over preferences of ``w . R(w)`` (the return reached at ``w``);
+        :attr:`expected_utility_max` is the EUM of morl-baselines, and :meth:`maximum_utility_loss` compares the
+        front with a reference front
     :param bc_weights: the ``w_bc`` used at each preference, shape ``(n_preferences,)``
     :param ref_point: the hypervolume reference point, shape ``(n_objectives,)``
     :param metadata: how the result was made (env id, seed, ...), JSON-compatible values
@@ -307,6 +316,21 @@ class ParetoFrontResult:
             episode_lengths=None if episode_lengths is None else np.asarray(episode_lengths, dtype=np.int64),
         )
 
+    @property
+    def expected_utility_max(self) -> float:
+        """EUM (morl-baselines' ``expected_utility``): the mean over the preferences of the front's best ``w . v``."""
+        return expected_utility_max(self.preferences, self.front)
+
+    def maximum_utility_loss(self, reference_points: np.ndarray) -> float:
+        """
+        Maximum utility loss of the front against a reference front at the evaluated preferences
+        (morl-baselines' ``maximum_utility_loss``): ``max_w (max_r w . r - max_v w . v)``.
+
+        :param reference_points: the reference front's vector returns, shape ``(n_points, n_objectives)``
+        :return: the largest loss over the preferences (negative when the front beats the reference everywhere)
+        """
+        return maximum_utility_loss(self.preferences, self.front, reference_points)
+
     def to_dict(self) -> dict[str, Any]:
         """The result as JSON-compatible values (arrays become nested lists)."""
         out: dict[str, Any] = {name: getattr(self, name).tolist() for name in self._ARRAYS}
@@ -314,6 +338,9 @@ class ParetoFrontResult:
             hypervolume=float(self.hypervolume),
             sparsity=float(self.sparsity),
             expected_utility=float(self.expected_utility),
+            # Derived from preferences and front (from_dict recomputes it, so files written before it existed
+            # read the same); written for readers of the JSON.
+            expected_utility_max=self.expected_utility_max,
             metadata=self.metadata,
         )
         if self.episode_lengths is not None:

@@ -101,3 +101,44 @@ def expected_utility(preferences: np.ndarray, returns: np.ndarray) -> float:
     if preferences.shape != returns.shape:
         raise ValueError(f"preferences {preferences.shape} and returns {returns.shape} must have the same shape")
     return float(np.mean(np.sum(preferences * returns, axis=1)))
+
+
+def _best_utilities(preferences: np.ndarray, points: np.ndarray, name: str) -> np.ndarray:
+    """``max_v w . v`` over the points ``v``, for each preference ``w``; shape ``(n_preferences,)``."""
+    preferences = _as_points(preferences, "preferences")
+    points = _as_points(points, name)
+    if points.shape[1] != preferences.shape[1] or len(points) == 0:
+        raise ValueError(
+            f"{name} must have shape (n_points >= 1, {preferences.shape[1]}) to match the preferences, "
+            f"got {points.shape}"
+        )
+    return (preferences @ points.T).max(axis=1)
+
+
+def expected_utility_max(preferences: np.ndarray, points: np.ndarray) -> float:
+    """
+    The expected utility metric EUM (Zintgraf et al. 2015; morl-baselines' ``expected_utility``): the mean over
+    preferences of the best ``w . v`` among the points, ``mean_w max_v w . v``. Unlike :func:`expected_utility`
+    (the paper's EU, ``w . R(w)`` of the return reached *at* ``w``), any point may serve any preference.
+
+    :param preferences: shape ``(n_preferences, n_objectives)``
+    :param points: the front's vector returns, shape ``(n_points, n_objectives)`` (dominated points change
+        nothing for non-negative preferences)
+    :return: the EUM
+    """
+    return float(np.mean(_best_utilities(preferences, points, "points")))
+
+
+def maximum_utility_loss(preferences: np.ndarray, points: np.ndarray, reference_points: np.ndarray) -> float:
+    """
+    Maximum utility loss against a reference front (morl-baselines' ``maximum_utility_loss``):
+    ``max_w (max_{r in reference} w . r - max_{v in points} w . v)``. Negative when the points beat the
+    reference at every preference.
+
+    :param preferences: shape ``(n_preferences, n_objectives)``
+    :param points: the front's vector returns, shape ``(n_points, n_objectives)``
+    :param reference_points: the reference front (a known or best-known front), shape ``(n_reference, n_objectives)``
+    :return: the largest loss over the preferences
+    """
+    reference = _best_utilities(preferences, reference_points, "reference_points")
+    return float(np.max(reference - _best_utilities(preferences, points, "points")))

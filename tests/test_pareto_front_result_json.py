@@ -10,7 +10,8 @@ from tests._toy_mo import TOY_ENV_ID, FakeModel
 def assert_same(a: ParetoFrontResult, b: ParetoFrontResult) -> None:
     for name in ("preferences", "episode_returns", "mean_returns", "front", "bc_weights", "ref_point"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    assert (a.hypervolume, a.sparsity, a.expected_utility) == (b.hypervolume, b.sparsity, b.expected_utility)
+    metrics = ("hypervolume", "sparsity", "expected_utility", "expected_utility_max")
+    assert [getattr(a, name) for name in metrics] == [getattr(b, name) for name in metrics]
     assert a.metadata == b.metadata
     np.testing.assert_array_equal(a.episode_lengths, b.episode_lengths)
 
@@ -25,6 +26,16 @@ def test_round_trip(tmp_path):
     assert_same(ParetoFrontResult.from_json(path), result)
     assert_same(ParetoFrontResult.from_json(text), result)
     assert ParetoFrontResult.from_json(text).metadata["env_id"] == TOY_ENV_ID
+
+
+def test_file_without_expected_utility_max_reads():
+    # Files written before expected_utility_max existed lack the key; it is derived from preferences and front.
+    prefs = np.array([[1.0, 0.0], [0.0, 1.0]])
+    result = evaluate_pareto_front(FakeModel(), TOY_ENV_ID, preferences=prefs, n_episodes=1)
+    data = result.to_dict()
+    assert data["expected_utility_max"] == result.expected_utility_max
+    del data["expected_utility_max"]
+    assert_same(ParetoFrontResult.from_dict(data), result)
 
 
 def test_missing_file_and_keys_are_named(tmp_path):
