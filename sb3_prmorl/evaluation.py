@@ -338,8 +338,8 @@ class ParetoFrontResult:
             hypervolume=float(self.hypervolume),
             sparsity=float(self.sparsity),
             expected_utility=float(self.expected_utility),
-            # Derived from preferences and front (from_dict recomputes it, so files written before it existed
-            # read the same); written for readers of the JSON.
+            # A property of preferences and front: from_dict ignores the key, so files written before it existed
+            # read the same; written for readers of the JSON.
             expected_utility_max=self.expected_utility_max,
             metadata=self.metadata,
         )
