@@ -16,7 +16,15 @@ from sb3_prmorl.data import (
 )
 from sb3_prmorl.envs import make_env, register_envs
 from sb3_prmorl.evaluation import ParetoFrontCallback, ParetoFrontResult, evaluate_pareto_front
-from sb3_prmorl.metrics import expected_utility, hypervolume, non_dominated, pareto_front, sparsity
+from sb3_prmorl.metrics import (
+    expected_utility,
+    expected_utility_max,
+    hypervolume,
+    maximum_utility_loss,
+    non_dominated,
+    pareto_front,
+    sparsity,
+)
 from sb3_prmorl.paper import PAPER_SETTINGS, paper_settings
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy
 from sb3_prmorl.prmorl import PRMORL
@@ -45,9 +53,11 @@ __all__ = [
     "embedded_dataset_path",
     "evaluate_pareto_front",
     "expected_utility",
+    "expected_utility_max",
     "hypervolume",
     "load_dataset",
     "make_env",
+    "maximum_utility_loss",
     "paper_settings",
     "non_dominated",
     "pareto_front",
