@@ -60,7 +60,7 @@ def test_the_candidate_of_the_highest_pessimistic_utility_is_chosen(monkeypatch)
         policy_kwargs=small_policy_kwargs("DiffusionPolicy"),
     )
 
-    def sample(condition: th.Tensor) -> th.Tensor:
+    def sample(condition: th.Tensor, noise: th.Tensor | None = None) -> th.Tensor:
         assert condition.shape[0] == 2 * len(CANDIDATES)  # both states' candidates in one chain
         return th.cat((CANDIDATES, CANDIDATES.flip(0))).unsqueeze(1)
 
