@@ -9,10 +9,17 @@ from sb3_prmorl.data.loading import EMBEDDED_DATASET_NAME, detect_format, embedd
 from sb3_prmorl.data.minari import load_minari, save_minari
 from sb3_prmorl.data.mosb import collect_mosb, collect_mosb_datasets
 from sb3_prmorl.data.pgmorl import PGMORLPolicySet, load_pgmorl_policies
+from sb3_prmorl.data.preference_gaps import (
+    PREFERENCE_GAP_VARIANTS,
+    filter_preference_bands,
+    in_preference_gaps,
+    preference_gap_variant,
+)
 from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_pickle
 
 __all__ = [
     "EMBEDDED_DATASET_NAME",
+    "PREFERENCE_GAP_VARIANTS",
     "DatasetError",
     "MODataset",
     "PGMORLPolicySet",
@@ -22,12 +29,15 @@ __all__ = [
     "collect_mosb_datasets",
     "detect_format",
     "embedded_dataset_path",
+    "filter_preference_bands",
+    "in_preference_gaps",
     "load_d4morl",
     "load_d4rl",
     "load_dataset",
     "load_hdf5",
     "load_minari",
     "load_pgmorl_policies",
+    "preference_gap_variant",
     "load_pickle",
     "save_d4morl",
     "save_d4rl",
