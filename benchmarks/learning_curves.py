@@ -20,6 +20,11 @@ A cell records the commit it ran on and refuses to run on a library tree with un
 against gradient steps and against training wall-clock, mean and std over seeds, with B and the paper's value)
 and ``d4morl_table.md`` (each cell at the largest budget all its seeds reached) from the cells alone.
 
+A dataset name may carry a preference-gap variant (``halfcheetah-amateur-gapped``, ``...-narrow``;
+:func:`sb3_prmorl.data.preference_gap_variant`): its report adds the EU over the evaluation preferences inside the
+gaps and outside them. ``--preferences N`` and ``--no-adapt`` make a cheaper screening protocol (N evenly spaced
+preferences of the grid; the fixed-w_bc front only); give such cells their own ``--out`` and ``--table``.
+
 Usage::
 
     nohup python benchmarks/learning_curves.py --pgmorl /work/shared/pgmorl --datasets halfcheetah-amateur \\
@@ -57,7 +62,7 @@ from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.baselines import BCP, MORvS
 from sb3_prmorl.cli import behaviour_row
-from sb3_prmorl.data import MODataset
+from sb3_prmorl.data import PREFERENCE_GAP_VARIANTS, MODataset, in_preference_gaps, preference_gap_variant
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.preferences import evaluation_preferences
 
@@ -103,6 +108,21 @@ METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
 #: Each method's method in ``d4morl_benchmark`` (its SPEC settings and the paper's column): variants map to their base.
 BASE_METHOD = {method: method.split("-")[0] for method in METHODS}
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
+#: Dataset names: the D4MORL-style sets, and each with a preference-gap variant (``halfcheetah-amateur-gapped``, ...).
+DATASET_NAMES = [*DATASETS, *(f"{name}-{variant}" for name in DATASETS for variant in PREFERENCE_GAP_VARIANTS)]
+
+
+def base_dataset(name: str) -> str:
+    """The D4MORL-style set a dataset name is made from (itself when it has no gap variant)."""
+    return next(base for base in DATASETS if name == base or name.startswith(f"{base}-"))
+
+
+def load_named_dataset(name: str, args: argparse.Namespace) -> MODataset:
+    """A dataset by name: the cached D4MORL-style set, filtered by its preference-gap variant if it has one."""
+    base = base_dataset(name)
+    env_id, folder, quality = DATASETS[base]
+    dataset = load_d4morl_dataset(env_id, folder, quality, args.n_trajectories, args.pgmorl, args.cache_data)
+    return dataset if name == base else preference_gap_variant(dataset, name.removeprefix(f"{base}-"))
 
 
 def model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[str, Any]:
@@ -114,13 +134,19 @@ def model_kwargs(method: str, quality: str, diffusion_candidates: int) -> dict[s
     return {**d4morl_model_kwargs(BASE_METHOD[method], quality, diffusion_candidates, paper), **METHODS[method][3]}
 
 
+def grid_subset(n_objectives: int, n_preferences: int | None) -> np.ndarray:
+    """The evaluation grid, or ``n_preferences`` evenly spaced points of it (a cheaper screening protocol)."""
+    preferences = evaluation_preferences(n_objectives)
+    if n_preferences is None or n_preferences >= len(preferences):
+        return preferences
+    return preferences[np.linspace(0, len(preferences) - 1, n_preferences).round().astype(int)]
+
+
 def evaluate_checkpoint(
     model: Any, env_id: str, seed: int, final: bool, args: argparse.Namespace
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
-    preferences = evaluation_preferences(model.n_objectives)
-    if args.preferences is not None:  # a cheaper screening protocol: evenly spaced points of the grid
-        preferences = preferences[np.linspace(0, len(preferences) - 1, args.preferences).round().astype(int)]
+    preferences = grid_subset(model.n_objectives, args.preferences)
     protocol: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed}
     fronts: dict[str, Any] = {}
 
@@ -155,7 +181,7 @@ def run_cell(
     name: str, dataset_name: str, method: str, seed: int, dataset: MODataset, args: argparse.Namespace
 ) -> None:
     """Train one cell checkpoint by checkpoint, writing its JSON (and model) after each."""
-    env_id, _, quality = DATASETS[dataset_name]
+    env_id, _, quality = DATASETS[base_dataset(dataset_name)]
     path, model_path = args.out / "cells" / f"{name}.json", args.cache / f"{name}.zip"
     label, model_class, policy, _ = METHODS[method]
     kwargs = model_kwargs(method, quality, args.diffusion_candidates)
@@ -250,8 +276,9 @@ def report(args: argparse.Namespace) -> None:
         "",
     ]
     for name in datasets:
-        unit = HV_UNITS[DATASETS[name][0]]
-        lines += [f"## {name}", "", f"B = {behaviour[name] / unit:.3g}, paper's B = {PAPER_HV[name]['B']}.", ""]
+        unit = HV_UNITS[DATASETS[base_dataset(name)][0]]
+        paper_b = PAPER_HV[base_dataset(name)]["B"]
+        lines += [f"## {name}", "", f"B = {behaviour[name] / unit:.3g}, paper's B (full data) = {paper_b}.", ""]
         # EU differences between methods are a fraction of a percent: give it more digits.
         for metric, index, digits in (("Hv", 0, 3), ("EU", 2, 5), ("Sp", 1, 3)):
             lines += [
@@ -268,19 +295,53 @@ def report(args: argparse.Namespace) -> None:
                     for step, rows in sorted(points.items()):
                         values = [row[index] for row in rows]
                         seconds = np.mean([row[3] for row in rows])
-                        paper = PAPER_HV[name][BASE_METHOD[method]] if index == 0 else "-"
+                        paper = PAPER_HV[base_dataset(name)][BASE_METHOD[method]] if index == 0 else "-"
                         value = mean_std(values, unit if index == 0 else 1.0, digits)
                         lines.append(f"| {label} | {step} | {value} | {seconds:.0f} | {paper} |")
             lines.append("")
+        if name != base_dataset(name):
+            lines += gap_utility_lines(name, cells, load_named_dataset(name, args).metadata)
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
 
 
+def gap_utility_lines(name: str, cells: list[dict[str, Any]], metadata: dict[str, Any]) -> list[str]:
+    """
+    EU (mean of ``w . R(w)``) over the evaluation preferences inside the dataset's preference gaps and over those
+    outside, per method at its last checkpoint, mean ± std over seeds.
+    """
+    rows: dict[str, dict[str, list[float]]] = {}
+    for cell in cells:
+        if cell["dataset"] != name:
+            continue
+        point, variant = cell["checkpoints"][-1], main_variant(cell)
+        returns = np.asarray(point[variant]["mean_returns"])
+        preferences = grid_subset(returns.shape[1], point["protocol"]["n_preferences"])
+        utility, gap = (preferences * returns).sum(axis=1), in_preference_gaps(preferences, metadata)
+        label = f"{METHODS[cell['method']][0]} ({variant}, step {point['step']})"
+        for where, mask in (("inside", gap), ("outside", ~gap)):
+            rows.setdefault(label, {}).setdefault(where, []).append(float(utility[mask].mean()))
+    lines = [
+        "### EU inside and outside the preference gaps",
+        "",
+        "| method | inside | outside |",
+        "| --- | --- | --- |",
+    ]
+    lines += [f"| {label} | {format_value(v['inside'], 1, 5)} | {format_value(v['outside'], 1, 5)} |"
+              for label, v in sorted(rows.items())]  # fmt: skip
+    return [*lines, ""]
+
+
 def behaviour_hv(name: str, args: argparse.Namespace) -> float:
-    env_id, folder, quality = DATASETS[name]
-    dataset = load_d4morl_dataset(env_id, folder, quality, args.n_trajectories, args.pgmorl, args.cache_data)
+    dataset = load_named_dataset(name, args)
     return behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
+
+
+def column_label(method: str, cells: list[dict[str, Any]]) -> str:
+    """A method's label, marked where its cells have only the fixed-w_bc front."""
+    fixed_only = all(main_variant(c) == "fixed" for c in cells if c["method"] == method)
+    return METHODS[method][0] + (" (fixed w_bc 0.5)" if fixed_only else "")
 
 
 def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argparse.Namespace) -> None:
@@ -292,15 +353,16 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
         "Regenerated by `python benchmarks/learning_curves.py --report` from `learning_curves/cells/`. Each entry: "
         "our Hv at the largest gradient-step budget that all its seeds reached (in brackets), mean ± std over "
         "seeds (n), then the paper's value (1e6 steps, 50,000 trajectories). Our data: 1,000 regenerated "
-        "trajectories. PRMORL with adapted w_bc.",
+        "trajectories. PRMORL with adapted w_bc, except where the column says fixed (cells evaluated at the "
+        "fixed w_bc 0.5 only).",
         "",
-        "| dataset | B ours / paper | " + " | ".join(METHODS[m][0] for m in methods) + " |",
+        "| dataset | B ours / paper | " + " | ".join(column_label(m, cells) for m in methods) + " |",
         "| --- " * (len(methods) + 2) + "|",
     ]
     table = curves(cells)
     for name in sorted(behaviour):
-        unit = HV_UNITS[DATASETS[name][0]]
-        row = [f"{behaviour[name] / unit:.3g} / {PAPER_HV[name]['B']}"]
+        unit, paper = HV_UNITS[DATASETS[base_dataset(name)][0]], PAPER_HV[base_dataset(name)]
+        row = [f"{behaviour[name] / unit:.3g} / {paper['B']}"]
         for method in methods:
             points = table.get((name, method), {})
             seeds = max((len(rows) for rows in points.values()), default=0)
@@ -309,9 +371,7 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
                 row.append("-")
                 continue
             step = max(full)
-            row.append(
-                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {PAPER_HV[name][BASE_METHOD[method]]}"
-            )
+            row.append(f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {paper[BASE_METHOD[method]]}")
         lines.append(f"| {name} | " + " | ".join(row) + " |")
     write_text_atomic(args.table, "\n".join(lines) + "\n")
 
@@ -328,7 +388,7 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
         return
     table = curves(cells)
     for name in behaviour:
-        unit = HV_UNITS[DATASETS[name][0]]
+        unit = HV_UNITS[DATASETS[base_dataset(name)][0]]
         figure, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
         for (dataset, method), points in sorted(table.items()):
             if dataset != name:
@@ -343,7 +403,9 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
                 axis.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.2)
         for axis, xlabel in zip(axes, ("gradient steps", "training wall-clock (s)"), strict=True):
             axis.axhline(behaviour[name] / unit, color="k", linestyle="--", label="B (ours)")
-            axis.axhline(PAPER_HV[name]["mse"], color="grey", linestyle=":", label="paper PRMORL MSE (1e6 steps)")
+            axis.axhline(
+                PAPER_HV[base_dataset(name)]["mse"], color="grey", linestyle=":", label="paper PRMORL MSE (1e6 steps)"
+            )
             axis.set_xlabel(xlabel)
         axes[0].set_ylabel(f"Hv ({unit:.0e})")
         axes[0].legend(fontsize=7)
@@ -360,7 +422,9 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--pgmorl", type=Path, help="PGMORL policies folder (to collect data not yet cached)")
-    parser.add_argument("--datasets", nargs="+", default=["halfcheetah-amateur", "swimmer-amateur"], choices=DATASETS)
+    parser.add_argument(
+        "--datasets", nargs="+", default=["halfcheetah-amateur", "swimmer-amateur"], choices=DATASET_NAMES
+    )
     parser.add_argument("--methods", nargs="+", default=["mse", "bcp", "morvs"], choices=METHODS)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--checkpoints", nargs="+", type=int, default=list(DEFAULT_CHECKPOINTS))
@@ -387,8 +451,7 @@ def main() -> None:
         raise SystemExit("sb3_prmorl/ has uncommitted changes: commit them (or pass --allow-dirty)")
     args.cache.mkdir(parents=True, exist_ok=True)
     for dataset_name in args.datasets:
-        env_id, folder, quality = DATASETS[dataset_name]
-        dataset = load_d4morl_dataset(env_id, folder, quality, args.n_trajectories, args.pgmorl, args.cache_data)
+        dataset = load_named_dataset(dataset_name, args)
         for method in args.methods:
             for seed in args.seeds:
                 name = f"{dataset_name}_{method}_s{seed}"
