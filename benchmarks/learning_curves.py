@@ -66,7 +66,7 @@ from sb3_prmorl.data import PREFERENCE_GAP_VARIANTS, MODataset, in_preference_ga
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.preferences import evaluation_preferences
 
-#: Method name -> (label, model class, policy, constructor arguments beyond SPEC's per-regulariser ones).
+#: Method name -> (label, model class, policy, constructor arguments beyond the library's defaults).
 METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "mse": ("PRMORL MSE", PRMORL, "MSEPolicy", {}),
     "mse-paper": ("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", {}),
@@ -105,7 +105,7 @@ METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "bcp": ("BC(P)", BCP, "MlpPolicy", {}),
     "morvs": ("MORvS(P)", MORvS, "MlpPolicy", {}),
 }
-#: Each method's method in ``d4morl_benchmark`` (its SPEC settings and the paper's column): variants map to their base.
+#: Each method's method in ``d4morl_benchmark`` (its paper column): variants map to their base.
 BASE_METHOD = {method: method.split("-")[0] for method in METHODS}
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
 #: Dataset names: the D4MORL-style sets, and each with a preference-gap variant (``halfcheetah-amateur-gapped``, ...).

@@ -8,7 +8,7 @@ adaptation and evaluation made only to decide whether to stop. Writes one JSON w
 into training, adaptation and evaluation), the checkpoints tried and their Hv, and the median; it is rewritten
 after each seed, and a rerun with the same settings skips the seeds already there.
 
-Models take SPEC's D4MORL settings (``d4morl_benchmark.d4morl_model_kwargs``) and the library's default precision
+Models take the library's defaults (``d4morl_benchmark.d4morl_model_kwargs``) and the library's default precision
 (bfloat16 where the CPU runs it fast; ``--fp32`` or ``--bf16`` to choose). The Diffusion policy's
 adaptation runs 6 times the episodes of an evaluation (3 iterations x 10 trajectories against 5 episodes), so
 ``--adapt-candidates`` can adapt with fewer sampled actions than the front is evaluated with.
@@ -41,7 +41,7 @@ from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.precision import bf16_is_fast
 
-#: The benchmark's method name of each PRMORL policy (for SPEC's per-regulariser settings).
+#: The benchmark's method name of each PRMORL policy.
 POLICY_METHODS = {"MSEPolicy": "mse", "CVAEPolicy": "cvae", "DiffusionPolicy": "diffusion"}
 
 
