@@ -2,11 +2,12 @@
 The Diffusion policy's 101 x 5 evaluation: its wall-clock, and whether bfloat16 acting changes the front.
 
 For each seed: train a Diffusion PRMORL (the library's defaults; the committed cells predate them and used theta 1,
-learning rate 3e-4 and policy_delay 2) for ``--steps`` gradient steps in float32, then evaluate the paper's
-protocol (101 preferences x 5 episodes, full-length episodes, ``--candidates`` sampled actions per state, fixed ``w_bc`` = ``default_bc_weight``) once with float32 acting and once under bfloat16
-autocast (``model.use_bf16 = True``). The weight is fixed so that only the acting precision differs between the
-two fronts. Each seed is one resumable JSON cell, ``<out>/seed<k>.json``, written after training and after each
-front (the trained model is kept in ``--cache``); ``--report`` prints the table over the cells.
+learning rate 3e-4 and policy_delay 2) for ``--steps`` gradient steps in float32, then evaluate the paper's protocol
+(101 preferences x 5 episodes, full-length episodes, ``--candidates`` sampled actions per state, fixed ``w_bc`` =
+``default_bc_weight``) once with float32 acting and once under bfloat16 autocast (``model.use_bf16 = True``). The
+weight is fixed so that only the acting precision differs between the two fronts. Each seed is one resumable JSON
+cell, ``<out>/seed<k>.json``, written after training and after each front (the trained model is kept in
+``--cache``); ``--report`` prints the table over the cells.
 
 Usage::
 
