@@ -3,8 +3,10 @@
 Importing the package registers the vector-reward MuJoCo env ids (``MO-HalfCheetah-v2``, ...) with Gymnasium.
 """
 
-from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
+from sb3_prmorl.adaptation import adapt_bc_weights
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
+from sb3_prmorl.bc_weights import BCWeightTable
+from sb3_prmorl.callbacks import ParetoFrontCallback
 from sb3_prmorl.data import (
     DatasetError,
     MODataset,
@@ -15,7 +17,7 @@ from sb3_prmorl.data import (
     save_dataset,
 )
 from sb3_prmorl.envs import make_env, register_envs
-from sb3_prmorl.evaluation import ParetoFrontCallback, ParetoFrontResult, evaluate_pareto_front
+from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.metrics import (
     expected_utility,
     expected_utility_max,

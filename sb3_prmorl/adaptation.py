@@ -3,8 +3,8 @@
 A trained PRMORL policy acts for any augmented preference ``w_hat = ((1 - w_bc) w, w_bc)``; which ``w_bc`` gives
 the best utility ``w . R`` differs between preferences (it follows how well the data cover them). Before
 evaluation, a few trajectories per preference tune it: a truncated Gaussian over ``[w_bc_min, 1]`` is moved by a
-score-function gradient of the expected utility, and its mean is kept. The result is a :class:`BCWeightTable`
-that interpolates between the adapted preferences.
+score-function gradient of the expected utility, and its mean is kept. The result is a
+:class:`~sb3_prmorl.bc_weights.BCWeightTable` that interpolates between the adapted preferences.
 """
 
 from __future__ import annotations
@@ -16,97 +16,22 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from sb3_prmorl.evaluation import (
+from sb3_prmorl.bc_weights import BCWeightTable, default_bc_weight
+from sb3_prmorl.preferences import check_preferences, evaluation_preferences
+from sb3_prmorl.rollout import (
     ADAPTATION_STREAM,
     MAX_BATCH_EPISODES,
     PreferencePolicy,
-    default_bc_weight,
     episode_seeds,
     resolve_env_id,
     rollout_preferences,
 )
-from sb3_prmorl.preferences import check_preferences, evaluation_preferences
+
+# BCWeightTable is re-exported: it lived here before it had a module of its own (tests and scripts import it here).
+__all__ = ["METHODS", "BCWeightTable", "adapt_bc_weights", "sample_truncated_normal", "truncated_normal_log_prob"]
 
 #: The adaptation methods of :func:`adapt_bc_weights`.
 METHODS = ("gradient", "oracle", "fixed")
-
-
-class BCWeightTable:
-    """
-    Adapted behaviour-cloning weights at a set of preferences, with a lookup for any preference.
-
-    For 2 objectives the lookup interpolates linearly along the simplex edge (in ``w_0``) and holds the end
-    values beyond the adapted range; otherwise it takes the nearest adapted preference (Euclidean).
-
-    :param preferences: the adapted preferences, shape ``(n, n_objectives)``
-    :param weights: the ``w_bc`` of each, shape ``(n,)``, within ``[0, 1]``
-    :param metadata: how the table was made (method, settings, per-iteration history), JSON-compatible values
-    """
-
-    def __init__(
-        self,
-        preferences: np.ndarray | list[list[float]],
-        weights: np.ndarray | list[float],
-        metadata: dict[str, Any] | None = None,
-    ) -> None:
-        prefs = np.asarray(preferences, dtype=np.float64)
-        if prefs.ndim != 2 or prefs.shape[0] == 0:
-            raise ValueError(f"preferences must have shape (n, n_objectives) with n >= 1, got {prefs.shape}")
-        self.preferences = check_preferences(prefs, prefs.shape[1])
-        self.weights = np.asarray(weights, dtype=np.float64).reshape(-1)
-        if self.weights.shape != (len(self.preferences),):
-            raise ValueError(f"need one weight per preference ({len(self.preferences)}), got shape {np.shape(weights)}")
-        if not np.all(np.isfinite(self.weights)) or np.any((self.weights < 0) | (self.weights > 1)):
-            raise ValueError(f"weights must lie in [0, 1], got values in [{self.weights.min()}, {self.weights.max()}]")
-        self.metadata: dict[str, Any] = dict(metadata or {})
-        if self.n_objectives == 2:
-            # np.interp wants increasing, distinct abscissae: average the weights of repeated preferences.
-            self._edge_x, inverse = np.unique(self.preferences[:, 0], return_inverse=True)
-            self._edge_y = np.bincount(inverse, weights=self.weights) / np.bincount(inverse)
-
-    @property
-    def n_objectives(self) -> int:
-        """Number of objectives."""
-        return int(self.preferences.shape[1])
-
-    def __len__(self) -> int:
-        return len(self.preferences)
-
-    def lookup(self, preferences: np.ndarray | list[float]) -> np.ndarray:
-        """
-        The ``w_bc`` for each preference.
-
-        :param preferences: one preference or one per row (normalised to sum to 1)
-        :return: shape ``(n,)``
-        """
-        prefs = check_preferences(preferences, self.n_objectives)
-        if self.n_objectives == 2:
-            return np.interp(prefs[:, 0], self._edge_x, self._edge_y)
-        distances = ((prefs[:, None, :] - self.preferences[None, :, :]) ** 2).sum(axis=2)
-        return self.weights[np.argmin(distances, axis=1)]
-
-    def to_dict(self) -> dict[str, Any]:
-        """The table as JSON-compatible values."""
-        return {"preferences": self.preferences.tolist(), "weights": self.weights.tolist(), "metadata": self.metadata}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> BCWeightTable:
-        """
-        Rebuild a table from :meth:`to_dict` output.
-
-        :param data: the dict
-        """
-        missing = [key for key in ("preferences", "weights") if key not in data]
-        if missing:
-            raise ValueError(f"not a BCWeightTable: missing keys {missing}")
-        return cls(data["preferences"], data["weights"], data.get("metadata"))
-
-    def __repr__(self) -> str:
-        method = self.metadata.get("method", "?")
-        return (
-            f"BCWeightTable(n_preferences={len(self)}, n_objectives={self.n_objectives}, method={method!r}, "
-            f"weights in [{self.weights.min():.3g}, {self.weights.max():.3g}])"
-        )
 
 
 # --- the truncated Gaussian on [low, high] ------------------------------------------------------------------
@@ -210,7 +135,7 @@ def adapt_bc_weights(
     with learning rate 0.01 and 20 updates per iteration (one update per iteration would move ``mu`` by at most
     ``3 * 0.01``), clip ``sigma`` (their log-std clip is [-3, 0] in the pre-tanh space; here ``std_bounds`` in
     ``w_bc`` units). They start at the middle of the range (pre-tanh mean 0, ``w_bc = 0.6``); we start at the
-    model's default weight (:func:`~sb3_prmorl.evaluation.default_bc_weight`; PRMORL's is 0.5). We divide
+    model's default weight (:func:`~sb3_prmorl.bc_weights.default_bc_weight`; PRMORL's is 0.5). We divide
     the advantage by its standard deviation (they do not) so the surrogate has unit scale whatever the size of
     the returns; Adam is nearly scale-invariant, so this changes little beyond robustness. We clip the ratio
     (they do not): unclipped, 20 steps on 10 draws chase the luckiest draw and overshoot; on the toy task of

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from sb3_prmorl._io import atomic_path
-from sb3_prmorl.adaptation import BCWeightTable
+from sb3_prmorl.bc_weights import BCWeightTable
 
 PLOT_EXTRA_HINT = "plotting needs matplotlib: pip install sb3-prmorl[plot]"
 

@@ -11,10 +11,10 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn.utils import clip_grad_norm_
 
-from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
+from sb3_prmorl.adaptation import adapt_bc_weights
+from sb3_prmorl.bc_weights import BCWeightTable, resolve_bc_weights
 from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
-from sb3_prmorl.evaluation import resolve_bc_weights
 from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy

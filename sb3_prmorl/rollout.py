@@ -15,18 +15,23 @@ one call, and lets finished episodes drop out. Two backends step the envs:
 ``"auto"`` takes ``"mujoco"`` where it applies. Envs are kept in a cache between calls (creating a MuJoCo
 env takes milliseconds; see :func:`clear_env_cache`): a :class:`BatchedMOEnv` borrows them and gives them back
 on :meth:`~BatchedMOEnv.close`, so two batches never share an env, and each is reset with its seed before use.
+
+On top of it, :func:`rollout_preferences` runs a preference-conditioned model (a :class:`PreferencePolicy`) with
+one preference and ``w_bc`` per episode, reset with the seeds of :func:`episode_seeds`: the engine that
+evaluation (:mod:`sb3_prmorl.evaluation`) and weight adaptation (:mod:`sb3_prmorl.adaptation`) share.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium
 import mujoco
 import mujoco.rollout
 import numpy as np
+import torch as th
 from tqdm.auto import tqdm
 
 from sb3_prmorl.envs import MOMujocoMixin, make_env
@@ -36,6 +41,31 @@ BACKENDS = ("auto", "gymnasium", "mujoco")
 
 #: Threads of MuJoCo's batched stepping.
 DEFAULT_NTHREAD = 2
+
+#: Seed streams, so that evaluation and weight adaptation never reuse each other's episode seeds.
+EVALUATION_STREAM = 0
+ADAPTATION_STREAM = 1
+#: The most episodes stepped together by default: each MuJoCo env holds about 1 MB, and the rollout engine keeps
+#: its envs between calls, so the oracle's 101 x 20 x 5 episodes go in several batches.
+MAX_BATCH_EPISODES = 2048
+
+
+class PreferencePolicy(Protocol):
+    """What evaluation and adaptation need from a model: the attributes below and a batched, unchecked predict."""
+
+    n_objectives: int
+    bc_weight_min: float
+    env_id: str | None
+    bc_weights: Any
+
+    def predict_batch(
+        self,
+        observations: np.ndarray,
+        preferences: np.ndarray,
+        bc_weights: np.ndarray,
+        deterministic: bool = True,
+    ) -> np.ndarray: ...
+
 
 Policy = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -394,3 +424,136 @@ def _run(batch: BatchedMOEnv, policy: Policy, seeds: np.ndarray, record: bool, p
             for i, length in enumerate(lengths)
         ]
     return EpisodeBatch(returns=returns, lengths=lengths, trajectories=trajectories)
+
+
+def resolve_env_id(env: str | gymnasium.Env | Any | None, model: Any = None) -> str:
+    """
+    The Gymnasium id to roll out in: the string itself, ``env.spec.id`` for a Gymnasium env, the first
+    sub-env's spec for an SB3 ``VecEnv``, or ``model.env_id`` when ``env`` is ``None``.
+
+    :param env: an env id, a Gymnasium env, an SB3 ``VecEnv`` or ``None``
+    :param model: the model, whose ``env_id`` is used when ``env`` is ``None``
+    :return: the env id
+    :raises ValueError: when no registered id can be found
+    """
+    if env is None:
+        env_id = getattr(model, "env_id", None)
+        if not env_id:
+            raise ValueError("no env given and the model has no env_id; pass an env id or a Gymnasium env")
+        return str(env_id)
+    if isinstance(env, str):
+        return env
+    spec = getattr(env, "spec", None)
+    if spec is None and hasattr(env, "envs"):
+        spec = getattr(env.envs[0], "spec", None)
+    if spec is None and hasattr(env, "get_attr"):
+        spec = env.get_attr("spec")[0]
+    if spec is None or not getattr(spec, "id", None):
+        raise ValueError(
+            f"cannot find a registered Gymnasium id for {type(env).__name__}: create it with gymnasium.make "
+            "or pass the env id as a string"
+        )
+    return str(spec.id)
+
+
+def episode_seeds(seed: int, n_rows: int, n_episodes: int, stream: int = EVALUATION_STREAM) -> np.ndarray:
+    """
+    Reset seeds derived from ``(seed, stream, row, episode)`` alone, so a preference's episodes do not change
+    when the preference grid or the number of episodes around it does.
+
+    :param seed: the base seed (>= 0)
+    :param n_rows: number of rows (preferences, or preference x weight candidates)
+    :param n_episodes: episodes per row
+    :param stream: separates users of the same base seed (evaluation, adaptation iteration ...)
+    :return: ``uint32`` seeds as int64, shape ``(n_rows, n_episodes)``
+    """
+    if seed < 0 or stream < 0:
+        raise ValueError(f"seed and stream must be >= 0, got seed={seed}, stream={stream}")
+    seeds = np.empty((n_rows, n_episodes), dtype=np.int64)
+    for row in range(n_rows):
+        for episode in range(n_episodes):
+            seeds[row, episode] = np.random.SeedSequence((seed, stream, row, episode)).generate_state(1)[0]
+    return seeds
+
+
+def _conditioned_policy(
+    model: PreferencePolicy, preferences: np.ndarray, bc_weights: np.ndarray, deterministic: bool
+) -> Any:
+    """The batched policy of :func:`run_episodes`: episode ``i`` acts with ``preferences[i]``, ``bc_weights[i]``."""
+
+    def policy(observations: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return model.predict_batch(observations, preferences[idx], bc_weights[idx], deterministic=deterministic)
+
+    return policy
+
+
+def rollout_preferences(
+    model: PreferencePolicy,
+    env_id: str,
+    preferences: np.ndarray,
+    bc_weights: np.ndarray,
+    seeds: np.ndarray,
+    deterministic: bool = True,
+    max_steps: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    backend: str = "auto",
+    progress_bar: bool = False,
+    max_batch_episodes: int | None = MAX_BATCH_EPISODES,
+) -> EpisodeBatch:
+    """
+    One episode per row, each acting with its own preference and behaviour-cloning weight, all rows in one
+    batched rollout with one ``model.predict_batch`` call per time step (or in consecutive batches of at most
+    ``max_batch_episodes`` rows, which bounds the memory of the envs).
+
+    :param model: the preference-conditioned model
+    :param env_id: the Gymnasium id
+    :param preferences: one preference per episode, shape ``(M, n_objectives)``
+    :param bc_weights: one ``w_bc`` per episode, shape ``(M,)``
+    :param seeds: one reset seed per episode, shape ``(M,)``
+    :param deterministic: act deterministically
+    :param max_steps: cut episodes after this many steps (``None``: the env's own limit)
+    :param env_kwargs: keyword arguments for the env
+    :param backend: the rollout backend (see :func:`sb3_prmorl.rollout.run_episodes`)
+    :param progress_bar: show a progress bar over time steps
+    :param max_batch_episodes: the most episodes stepped together; ``None``: all of them
+    :return: the episodes' undiscounted vector returns (``(M, n_objectives)``, float64) and lengths
+    """
+    preferences = np.ascontiguousarray(preferences, dtype=np.float32)
+    bc_weights = np.ascontiguousarray(np.asarray(bc_weights, dtype=np.float32).reshape(-1))
+    seeds = np.asarray(seeds, dtype=np.int64).reshape(-1)
+    if not (len(preferences) == len(bc_weights) == len(seeds)):
+        raise ValueError(
+            f"need one preference, bc weight and seed per episode, got {len(preferences)}, "
+            f"{len(bc_weights)} and {len(seeds)}"
+        )
+    if len(seeds) == 0:
+        raise ValueError("no episodes to run: need at least one preference")
+    if max_batch_episodes is not None and max_batch_episodes < 1:
+        raise ValueError(f"max_batch_episodes must be >= 1 or None, got {max_batch_episodes}")
+    chunk = len(seeds) if max_batch_episodes is None else max_batch_episodes
+    returns, lengths = [], []
+    # The policy's own randomness (the Diffusion policy's candidate noise) comes from torch's generator, seeded
+    # here from the reset seeds: the rollout is reproducible, and the caller's generator is left as it was.
+    device = th.device(getattr(model, "device", "cpu"))
+    with th.random.fork_rng(devices=[device.index or 0] if device.type == "cuda" else []):
+        th.manual_seed(int(np.random.SeedSequence(seeds.tolist()).generate_state(1)[0]))
+        for start in range(0, len(seeds), chunk):
+            rows = slice(start, start + chunk)
+            batch = run_episodes(
+                env_id,
+                _conditioned_policy(model, preferences[rows], bc_weights[rows], deterministic),
+                seeds[rows].tolist(),
+                max_steps=max_steps,
+                env_kwargs=env_kwargs,
+                backend=backend,
+                progress_bar=progress_bar,
+            )
+            returns.append(np.asarray(batch.returns, dtype=np.float64))
+            lengths.append(np.asarray(batch.lengths))
+    result = EpisodeBatch(returns=np.concatenate(returns), lengths=np.concatenate(lengths), trajectories=None)
+    if result.returns.shape != (len(seeds), model.n_objectives):
+        raise ValueError(
+            f"{env_id} gave returns of shape {result.returns.shape}, but the model has {model.n_objectives} "
+            f"objectives and {len(seeds)} episodes were run"
+        )
+    return result

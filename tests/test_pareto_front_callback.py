@@ -3,7 +3,8 @@
 import numpy as np
 from stable_baselines3.common.logger import KVWriter, Logger
 
-from sb3_prmorl.evaluation import ParetoFrontCallback, ParetoFrontResult
+from sb3_prmorl.callbacks import ParetoFrontCallback
+from sb3_prmorl.evaluation import ParetoFrontResult
 from tests._toy_mo import TOY_ENV_ID, FakeModel
 
 

@@ -203,10 +203,17 @@ def _import_global(module: str, name: str) -> Any:
         return None
 
 
+#: Classes of this package that moved to another module, as older model files name them: ``old -> new``.
+MOVED_CLASSES: dict[tuple[str, str], tuple[str, str]] = {
+    ("sb3_prmorl.adaptation", "BCWeightTable"): ("sb3_prmorl.bc_weights", "BCWeightTable"),
+}
+
+
 def _canonical(module: str, name: str) -> tuple[str, str]:
     """
-    A global as this Python and numpy name it: Python 2 names (protocol 2 pickles write ``__builtin__.set``) mapped as
-    the stock unpickler maps them, numpy 1's ``numpy.core`` as ``numpy._core``.
+    A global as this Python, numpy and package name it: Python 2 names (protocol 2 pickles write ``__builtin__.set``)
+    mapped as the stock unpickler maps them, numpy 1's ``numpy.core`` as ``numpy._core``, and the
+    :data:`MOVED_CLASSES` of this package at their new place.
 
     :param module: the module the pickle names
     :param name: the name in that module
@@ -218,7 +225,7 @@ def _canonical(module: str, name: str) -> tuple[str, str]:
         module = _compat_pickle.IMPORT_MAPPING[module]
     if module.startswith("numpy.core"):
         module = module.replace("numpy.core", "numpy._core", 1)
-    return module, name
+    return MOVED_CLASSES.get((module, name), (module, name))
 
 
 class _AllowListResolver:
