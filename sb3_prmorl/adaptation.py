@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from sb3_prmorl.bc_weights import BCWeightTable, default_bc_weight
+from sb3_prmorl.bc_weights import BCWeightTable, default_bc_weight, takes_bc_weights
 from sb3_prmorl.preferences import check_preferences, evaluation_preferences
 from sb3_prmorl.rollout import (
     ADAPTATION_STREAM,
@@ -176,6 +176,8 @@ def adapt_bc_weights(
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if not takes_bc_weights(model):
+        raise ValueError(f"{type(model).__name__} has no behaviour-cloning weight input to adapt")
     n_objectives = int(model.n_objectives)
     prefs = check_preferences(
         evaluation_preferences(n_objectives) if preferences is None else preferences, n_objectives

@@ -8,11 +8,15 @@ evaluation, plotting and the algorithm can all depend on it.
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
 
 from sb3_prmorl.preferences import check_preferences
+
+#: The default lower bound of the ``w_bc`` range ``[w_bc_min, 1]`` that PRMORL trains on.
+DEFAULT_BC_WEIGHT_MIN = 0.2
 
 
 class BCWeightTable:
@@ -97,15 +101,15 @@ def default_bc_weight(model: Any) -> float:
     """
     The ``w_bc`` used without an adapted table: the model's ``default_bc_weight`` where it has one (PRMORL
     does), else the middle of the training range ``[w_bc_min, 1]`` (the mean of the uniform training
-    distribution; 0.6 for the default ``w_bc_min = 0.2``). Models without a ``w_bc`` input (the baselines)
-    ignore the value.
+    distribution; 0.6 for the default ``w_bc_min = 0.2``, which a model without a ``bc_weight_min`` gets).
+    Models without a ``w_bc`` input (the baselines) are not given the value; evaluation only records it.
 
     :param model: the model (any object: its ``default_bc_weight`` and ``bc_weight_min`` are read if present)
     """
     value = getattr(model, "default_bc_weight", None)
     if value is not None:
         return float(value)
-    return 0.5 * (float(getattr(model, "bc_weight_min", 0.0)) + 1.0)
+    return 0.5 * (float(getattr(model, "bc_weight_min", DEFAULT_BC_WEIGHT_MIN)) + 1.0)
 
 
 def resolve_bc_weights(model: Any, preferences: np.ndarray, bc_weight: float | np.ndarray | None) -> np.ndarray:
@@ -137,3 +141,14 @@ def resolve_bc_weights(model: Any, preferences: np.ndarray, bc_weight: float | n
     if not np.all(np.isfinite(weights)) or np.any(weights < 0) or np.any(weights > 1):
         raise ValueError(f"bc weights must lie in [0, 1], got values in [{weights.min()}, {weights.max()}]")
     return weights
+
+
+def takes_bc_weights(model: Any) -> bool:
+    """
+    Whether the model acts with a ``w_bc`` input: its ``predict_batch`` has a ``bc_weights`` parameter (PRMORL's
+    does, the baselines' do not). Read from the method rather than from attributes, which model files saved
+    before the baselines lost theirs still hold.
+
+    :param model: anything with a ``predict_batch`` method
+    """
+    return "bc_weights" in inspect.signature(model.predict_batch).parameters

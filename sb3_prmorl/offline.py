@@ -19,6 +19,7 @@ import time
 import zipfile
 import zlib
 from collections import deque
+from collections.abc import Callable
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -82,7 +83,6 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     :param tau: Polyak rate of target networks
     :param gamma: discount factor
     :param theta: PrefID threshold of the buffer's ``P(w | tau)``
-    :param bc_weight_min: lower bound of the buffer's w_bc draws
     :param use_dataset_preferences: sample around the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
     :param policy_kwargs: keyword arguments of the policy
@@ -107,7 +107,6 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         tau: float = 0.005,
         gamma: float = 0.995,
         theta: float = 0.0,
-        bc_weight_min: float = 0.2,
         use_dataset_preferences: bool = False,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
@@ -139,17 +138,12 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             sde_support=False,
             supported_action_spaces=(spaces.Box,),
         )
-        if not 0.0 <= bc_weight_min < 1.0:
-            raise ValueError(f"bc_weight_min must lie in [0, 1), got {bc_weight_min}")
         if theta < 0:
             raise ValueError(f"theta must be >= 0, got {theta}")
         self.theta = theta
-        self.bc_weight_min = bc_weight_min
         self.use_dataset_preferences = use_dataset_preferences
         self.prmorl_format_version = MODEL_FORMAT_VERSION
         self.algorithm_name = type(self).__name__
-        #: Adapted behaviour-cloning weights per preference (PRMORL's :meth:`adapt_weight`), or ``None``.
-        self.bc_weights: Any = None
         self.dataset: MODataset | None = None
         self.replay_buffer = None
         self.n_objectives: int | None = None
@@ -255,10 +249,14 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             obs_std=self.policy.obs_std.cpu().numpy(),
             device=self.device,
             theta=self.theta,
-            bc_weight_min=self.bc_weight_min,
             use_dataset_preferences=self.use_dataset_preferences,
             seed=self.seed,
+            **self._buffer_kwargs(),
         )
+
+    def _buffer_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of the buffer beyond data, statistics, device, theta and seed (subclasses add theirs)."""
+        return {}
 
     def set_dataset(self, dataset: MODataset | str | os.PathLike) -> None:
         """
@@ -364,19 +362,32 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     # --- acting -------------------------------------------------------------------------------------------
 
     def predict_batch(
-        self,
-        observations: np.ndarray,
-        preferences: np.ndarray,
-        bc_weights: np.ndarray | None = None,
-        deterministic: bool = True,
+        self, observations: np.ndarray, preferences: np.ndarray, *, deterministic: bool = True
     ) -> np.ndarray:
         """
         Actions for a batch, without checks: one network call for the whole batch.
 
         :param observations: raw observations, shape ``(batch, obs_dim)``
         :param preferences: simplex rows, shape ``(batch, n_objectives)``
-        :param bc_weights: behaviour-cloning weights, shape ``(batch,)`` (used by PRMORL, ignored by the
-            baselines, accepted so that one evaluation loop serves every method)
+        :param deterministic: act deterministically (keyword-only, so that a third positional argument meant for a
+            model with more inputs is refused rather than taken for this flag)
+        :return: actions in the env's bounds, shape ``(batch, act_dim)``
+        """
+        return self._act_batch(observations, preferences, self._acting_conditions, deterministic)
+
+    def _act_batch(
+        self,
+        observations: np.ndarray,
+        preferences: np.ndarray,
+        conditions: Callable[[th.Tensor, th.Tensor], th.Tensor],
+        deterministic: bool,
+    ) -> np.ndarray:
+        """
+        The network pass of :meth:`predict_batch`.
+
+        :param observations: raw observations, shape ``(batch, obs_dim)``
+        :param preferences: simplex rows, shape ``(batch, n_objectives)``
+        :param conditions: builds the policy input from the raw observation and preference tensors
         :param deterministic: act deterministically
         :return: actions in the env's bounds, shape ``(batch, act_dim)``
         """
@@ -384,14 +395,12 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         with th.no_grad():
             obs = th.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
             prefs = th.as_tensor(np.asarray(preferences, dtype=np.float32), device=self.device)
-            conditions = self._acting_conditions(obs, prefs, bc_weights)
+            policy_input = conditions(obs, prefs)
             with self._autocast():
-                actions = self.policy.act(conditions, prefs, deterministic=deterministic).float().cpu().numpy()
+                actions = self.policy.act(policy_input, prefs, deterministic=deterministic).float().cpu().numpy()
         return self.policy.unscale_action(actions)
 
-    def _acting_conditions(
-        self, observations: th.Tensor, preferences: th.Tensor, bc_weights: np.ndarray | None
-    ) -> th.Tensor:
+    def _acting_conditions(self, observations: th.Tensor, preferences: th.Tensor) -> th.Tensor:
         """The policy input ``[normalised state, w]``; subclasses add or change inputs."""
         return th.cat((self.policy.normalize_observation(observations), preferences), dim=1)
 

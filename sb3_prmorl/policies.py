@@ -1,7 +1,9 @@
 """Preference-conditioned policies of PRMORL: a vector critic ensemble and three regularised actors.
 
-Every network sees the z-scored state and the augmented preference ``w_hat = ((1 - w_bc) * w, w_bc)``. Actions
-live in ``[-1, 1]`` inside the policy; the algorithm rescales them to the environment's bounds.
+Every PRMORL network sees the z-scored state and the augmented preference ``w_hat = ((1 - w_bc) * w, w_bc)``.
+Actions live in ``[-1, 1]`` inside the policy; the algorithm rescales them to the environment's bounds.
+:class:`OfflineMOPolicy` is the part that knows nothing of ``w_bc`` (state statistics, constructor, safe loading,
+acting), shared with the baselines' policies (:mod:`sb3_prmorl.baselines.policies`).
 """
 
 from __future__ import annotations
@@ -205,10 +207,11 @@ class DiffusionActor(GaussianDiffusion):
         return self.loss(actions, condition)
 
 
-class PRMORLPolicy(BasePolicy):
+class OfflineMOPolicy(BasePolicy):
     """
-    The base of PRMORL's policies: state statistics, a preference-conditioned actor and vector critic, their
-    targets and optimisers. Subclasses choose the actor (the regulariser).
+    The base of the preference-conditioned policies of this package: state statistics, an actor (and, where the
+    method has one, a vector critic) conditioned on the state and the preference, their optimisers, the saved
+    constructor and a safe :meth:`load`. Subclasses build the networks in ``_build``.
 
     :param observation_space: observation space
     :param action_space: action space (a Box)
@@ -222,16 +225,6 @@ class PRMORLPolicy(BasePolicy):
     """
 
     actor_class: ClassVar[type[nn.Module]]
-    #: How the target actor follows the actor: "polyak" (every step, rate tau) or "ema" (Diffusion-QL's schedule).
-    actor_target_update: ClassVar[str] = "polyak"
-    #: The default behaviour-cloning scale eta on D4MORL (SPEC).
-    default_bc_scale: ClassVar[float]
-    #: The default gradient-norm clip (SPEC).
-    default_max_grad_norm: ClassVar[float] = 100.0
-    #: The default Adam learning rate of actor and critic (the paper's 3e-4).
-    default_learning_rate: ClassVar[float] = 3e-4
-    #: The default number of critic updates per actor update (the paper's 2).
-    default_policy_delay: ClassVar[int] = 2
 
     def __init__(
         self,
@@ -257,7 +250,7 @@ class PRMORLPolicy(BasePolicy):
             squash_output=True,
         )
         if not isinstance(action_space, spaces.Box):
-            raise ValueError(f"PRMORL needs a continuous (Box) action space, got {action_space}")
+            raise ValueError(f"{type(self).__name__} needs a continuous (Box) action space, got {action_space}")
         self.n_objectives = n_objectives
         self.n_critics = n_critics
         self.critic_arch = list(critic_arch)
@@ -269,23 +262,8 @@ class PRMORLPolicy(BasePolicy):
         self._build(lr_schedule)
 
     def _build(self, lr_schedule: Schedule) -> None:
-        condition_dim = self.obs_dim + self.n_objectives + 1
-        critic_dim = condition_dim + self.action_dim
-        self.actor = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
-        self.actor_target = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
-        self.actor_target.load_state_dict(self.actor.state_dict())
-        self.critic = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target.load_state_dict(self.critic.state_dict())
-        # Targets are only ever updated by copying, never by gradients.
-        self.actor_target.requires_grad_(False)
-        self.critic_target.requires_grad_(False)
-        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
-        self.critic.optimizer = self.optimizer_class(
-            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
-        )
-        self.actor_target.train(False)
-        self.critic_target.train(False)
+        """Build the networks and their optimisers."""
+        raise NotImplementedError
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         # Not BaseModel's: it adds normalize_images, which these policies fix rather than take.
@@ -303,7 +281,7 @@ class PRMORLPolicy(BasePolicy):
         return data
 
     @classmethod
-    def load(cls, path: str, device: th.device | str = "auto", allow_pickle: bool = False) -> PRMORLPolicy:  # type: ignore[override]
+    def load(cls, path: str, device: th.device | str = "auto", allow_pickle: bool = False) -> OfflineMOPolicy:  # type: ignore[override]
         """
         Load a file of :meth:`save` without running code from it (SB3's own ``load`` uses plain ``torch.load``).
 
@@ -335,20 +313,16 @@ class PRMORLPolicy(BasePolicy):
 
     @staticmethod
     def critic_input(conditions: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """``[state, w_hat, action]`` from the actor's condition ``[state, w_hat]``."""
+        """The critic's input ``[condition, action]`` from the actor's condition (``[state, w_hat]`` for PRMORL)."""
         return th.cat((conditions, actions), dim=1)
 
     # --- acting -------------------------------------------------------------------------------------------
-
-    def target_actions(self, conditions: th.Tensor) -> th.Tensor:
-        """Next actions for the critic target, from the target actor."""
-        return self.actor_target.sample(conditions)
 
     def act(self, conditions: th.Tensor, preferences: th.Tensor, deterministic: bool = True) -> th.Tensor:
         """
         Actions in ``[-1, 1]``.
 
-        :param conditions: ``[normalised state, w_hat]``, shape ``(batch, obs_dim + n_objectives + 1)``
+        :param conditions: the actor's input (PRMORL's ``[normalised state, w_hat]``), shape ``(batch, condition_dim)``
         :param preferences: the objective preferences ``w`` (simplex rows), shape ``(batch, n_objectives)``
         :param deterministic: act deterministically
         """
@@ -356,9 +330,51 @@ class PRMORLPolicy(BasePolicy):
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         raise TypeError(
-            "PRMORL policies act for a preference: use PRMORL.predict(observation, preference) "
+            f"{type(self).__name__} acts for a preference: use the model's predict(observation, preference) "
             "or policy.act(conditions, preferences)"
         )
+
+
+class PRMORLPolicy(OfflineMOPolicy):
+    """
+    The base of PRMORL's policies: a preference-conditioned actor and vector critic on ``[state, w_hat]``, their
+    targets and optimisers. Subclasses choose the actor (the regulariser). Parameters as :class:`OfflineMOPolicy`.
+    """
+
+    #: How the target actor follows the actor: "polyak" (every step, rate tau) or "ema" (Diffusion-QL's schedule).
+    actor_target_update: ClassVar[str] = "polyak"
+    #: The default behaviour-cloning scale eta on D4MORL (SPEC).
+    default_bc_scale: ClassVar[float]
+    #: The default gradient-norm clip (SPEC).
+    default_max_grad_norm: ClassVar[float] = 100.0
+    #: The default Adam learning rate of actor and critic (the paper's 3e-4).
+    default_learning_rate: ClassVar[float] = 3e-4
+    #: The default number of critic updates per actor update (the paper's 2).
+    default_policy_delay: ClassVar[int] = 2
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        # The condition is [state, w, w_bc] (or w_hat): one input more than the preference.
+        condition_dim = self.obs_dim + self.n_objectives + 1
+        critic_dim = condition_dim + self.action_dim
+        self.actor = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
+        self.actor_target = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
+        self.actor_target.load_state_dict(self.actor.state_dict())
+        self.critic = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
+        self.critic_target = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        # Targets are only ever updated by copying, never by gradients.
+        self.actor_target.requires_grad_(False)
+        self.critic_target.requires_grad_(False)
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+        self.actor_target.train(False)
+        self.critic_target.train(False)
+
+    def target_actions(self, conditions: th.Tensor) -> th.Tensor:
+        """Next actions for the critic target, from the target actor."""
+        return self.actor_target.sample(conditions)
 
 
 class MSEPolicy(PRMORLPolicy):

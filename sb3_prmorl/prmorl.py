@@ -12,7 +12,7 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn.utils import clip_grad_norm_
 
 from sb3_prmorl.adaptation import adapt_bc_weights
-from sb3_prmorl.bc_weights import BCWeightTable, resolve_bc_weights
+from sb3_prmorl.bc_weights import DEFAULT_BC_WEIGHT_MIN, BCWeightTable, resolve_bc_weights
 from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.export import export_onnx
@@ -102,7 +102,7 @@ class PRMORL(OfflineMOAlgorithm):
         gamma: float = 0.995,
         theta: float = 0.0,
         bc_scale: float | None = None,
-        bc_weight_min: float = 0.2,
+        bc_weight_min: float = DEFAULT_BC_WEIGHT_MIN,
         default_bc_weight: float = 0.5,
         preference_input: str = "separate",
         policy_delay: int | None = None,
@@ -138,7 +138,6 @@ class PRMORL(OfflineMOAlgorithm):
             tau=tau,
             gamma=gamma,
             theta=theta,
-            bc_weight_min=bc_weight_min,
             use_dataset_preferences=use_dataset_preferences,
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
@@ -146,6 +145,8 @@ class PRMORL(OfflineMOAlgorithm):
             seed=seed,
             device=device,
         )
+        if not 0.0 <= bc_weight_min < 1.0:
+            raise ValueError(f"bc_weight_min must lie in [0, 1), got {bc_weight_min}")
         if not bc_weight_min <= default_bc_weight <= 1.0:
             raise ValueError(f"default_bc_weight must lie in [bc_weight_min, 1], got {default_bc_weight}")
         if preference_input not in PREFERENCE_INPUTS:
@@ -153,7 +154,10 @@ class PRMORL(OfflineMOAlgorithm):
         if policy_delay < 1:
             raise ValueError(f"policy_delay must be >= 1, got {policy_delay}")
         self.bc_scale = bc_scale
+        self.bc_weight_min = bc_weight_min
         self.default_bc_weight = default_bc_weight
+        #: The behaviour-cloning weights adapted per preference by :meth:`adapt_weight`, or ``None``.
+        self.bc_weights: BCWeightTable | None = None
         self.preference_input = preference_input
         self.policy_delay = policy_delay
         self.max_grad_norm = max_grad_norm
@@ -173,6 +177,9 @@ class PRMORL(OfflineMOAlgorithm):
             kwargs["n_action_candidates"] = self.n_action_candidates
             kwargs["actor_kwargs"] = {"n_steps": self.n_diffusion_steps}
         return {**kwargs, **self.policy_kwargs}
+
+    def _buffer_kwargs(self) -> dict[str, Any]:
+        return {"bc_weight_min": self.bc_weight_min}
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -312,13 +319,12 @@ class PRMORL(OfflineMOAlgorithm):
         """
         if bc_weights is None:
             bc_weights = self.bc_weights_for(preferences)
-        return super().predict_batch(observations, preferences, bc_weights, deterministic)
-
-    def _acting_conditions(
-        self, observations: th.Tensor, preferences: th.Tensor, bc_weights: np.ndarray | None
-    ) -> th.Tensor:
         weights = th.as_tensor(np.asarray(bc_weights, dtype=np.float32), device=self.device)
-        return self._conditions(self.policy.normalize_observation(observations), preferences, weights)
+
+        def conditions(observations: th.Tensor, preferences: th.Tensor) -> th.Tensor:
+            return self._conditions(self.policy.normalize_observation(observations), preferences, weights)
+
+        return self._act_batch(observations, preferences, conditions, deterministic)
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """

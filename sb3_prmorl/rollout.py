@@ -34,6 +34,7 @@ import numpy as np
 import torch as th
 from tqdm.auto import tqdm
 
+from sb3_prmorl.bc_weights import takes_bc_weights
 from sb3_prmorl.envs import MOMujocoMixin, make_env
 
 #: The accepted values of ``backend``.
@@ -51,19 +52,16 @@ MAX_BATCH_EPISODES = 2048
 
 
 class PreferencePolicy(Protocol):
-    """What evaluation and adaptation need from a model: the attributes below and a batched, unchecked predict."""
+    """
+    What evaluation and adaptation need from a model: the attributes below and a batched, unchecked predict.
+    A model with a ``w_bc`` input (PRMORL) takes ``bc_weights`` (one per row) after ``preferences`` as well.
+    """
 
     n_objectives: int
-    bc_weight_min: float
     env_id: str | None
-    bc_weights: Any
 
     def predict_batch(
-        self,
-        observations: np.ndarray,
-        preferences: np.ndarray,
-        bc_weights: np.ndarray,
-        deterministic: bool = True,
+        self, observations: np.ndarray, preferences: np.ndarray, *, deterministic: bool = True
     ) -> np.ndarray: ...
 
 
@@ -479,12 +477,21 @@ def episode_seeds(seed: int, n_rows: int, n_episodes: int, stream: int = EVALUAT
 def _conditioned_policy(
     model: PreferencePolicy, preferences: np.ndarray, bc_weights: np.ndarray, deterministic: bool
 ) -> Any:
-    """The batched policy of :func:`run_episodes`: episode ``i`` acts with ``preferences[i]``, ``bc_weights[i]``."""
+    """
+    The batched policy of :func:`run_episodes`: episode ``i`` acts with ``preferences[i]`` and, for a model with a
+    ``w_bc`` input, ``bc_weights[i]``.
+    """
+    if not takes_bc_weights(model):
 
-    def policy(observations: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        def policy(observations: np.ndarray, idx: np.ndarray) -> np.ndarray:
+            return model.predict_batch(observations, preferences[idx], deterministic=deterministic)
+
+        return policy
+
+    def weighted_policy(observations: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return model.predict_batch(observations, preferences[idx], bc_weights[idx], deterministic=deterministic)
 
-    return policy
+    return weighted_policy
 
 
 def rollout_preferences(
@@ -508,7 +515,7 @@ def rollout_preferences(
     :param model: the preference-conditioned model
     :param env_id: the Gymnasium id
     :param preferences: one preference per episode, shape ``(M, n_objectives)``
-    :param bc_weights: one ``w_bc`` per episode, shape ``(M,)``
+    :param bc_weights: one ``w_bc`` per episode, shape ``(M,)`` (given only to a model with a ``w_bc`` input)
     :param seeds: one reset seed per episode, shape ``(M,)``
     :param deterministic: act deterministically
     :param max_steps: cut episodes after this many steps (``None``: the env's own limit)

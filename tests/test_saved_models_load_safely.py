@@ -57,8 +57,8 @@ def test_loads_with_identical_predictions(kind, tmp_path, no_code_from_files):
     observations = model.dataset.observations[:8]
     preferences = np.random.default_rng(0).dirichlet(np.ones(2), size=8)
     assert_same_predictions(model, loaded, observations, preferences)
-    if model.bc_weights is None:
-        assert loaded.bc_weights is None
+    if getattr(model, "bc_weights", None) is None:  # the baselines have no w_bc table at all
+        assert getattr(loaded, "bc_weights", None) is None
     else:
         np.testing.assert_array_equal(loaded.bc_weights.preferences, model.bc_weights.preferences)
         np.testing.assert_array_equal(loaded.bc_weights.weights, model.bc_weights.weights)

@@ -166,8 +166,6 @@ class MORvS(BCP):
         returns = self.replay_buffer.per_step_returns[indices]
         return self.policy.conditions(batch.observations, batch.preferences, returns), batch.actions
 
-    def _acting_conditions(
-        self, observations: th.Tensor, preferences: th.Tensor, bc_weights: np.ndarray | None
-    ) -> th.Tensor:
+    def _acting_conditions(self, observations: th.Tensor, preferences: th.Tensor) -> th.Tensor:
         targets = self.target_return_scale * self.policy.target_returns(preferences)
         return self.policy.conditions(self.policy.normalize_observation(observations), preferences, targets)

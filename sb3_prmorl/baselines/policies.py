@@ -1,9 +1,9 @@
 """Policies of the baselines: preference-conditioned behaviour cloning, RvS and a CQL actor-critic.
 
-They reuse PRMORL's policy base (dataset state statistics, action rescaling, save/load of the constructor) and
-its networks (:func:`~sb3_prmorl.policies.mlp`, :class:`~sb3_prmorl.policies.MSEActor`,
-:class:`~sb3_prmorl.policies.VectorCritic`), but condition on ``[state, w]``: the baselines have no
-behaviour-cloning weight ``w_bc``.
+They share :class:`~sb3_prmorl.policies.OfflineMOPolicy` with PRMORL's policies (dataset state statistics,
+action rescaling, save/load of the constructor) and reuse PRMORL's networks (:func:`~sb3_prmorl.policies.mlp`,
+:class:`~sb3_prmorl.policies.MSEActor`, :class:`~sb3_prmorl.policies.VectorCritic`), but condition on
+``[state, w]``: the baselines have no behaviour-cloning weight ``w_bc``.
 """
 
 from __future__ import annotations
@@ -18,13 +18,13 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_prmorl.policies import OBS_STD_EPS, MSEActor, PRMORLPolicy, VectorCritic, mlp
+from sb3_prmorl.policies import OBS_STD_EPS, MSEActor, OfflineMOPolicy, VectorCritic, mlp
 
 #: Bounds of the Gaussian actor's log standard deviation (SAC's).
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 
 
-class BCPolicy(PRMORLPolicy):
+class BCPolicy(OfflineMOPolicy):
     """
     Preference-conditioned behaviour cloning: a deterministic MLP (ReLU, tanh output) on ``[state, w]`` plus
     ``extra_condition_dim`` further inputs. ``n_critics`` and ``critic_arch`` are accepted for a uniform
@@ -156,7 +156,7 @@ class TanhGaussianActor(nn.Module):
         return th.tanh(pre_tanh), gaussian_log_prob - correction
 
 
-class MOCQLPolicy(PRMORLPolicy):
+class MOCQLPolicy(OfflineMOPolicy):
     """
     MO-CQL's policy: a preference-conditioned squashed Gaussian actor on ``[state, w]`` and a vector critic
     ensemble on ``[state, w, action]`` with its target. ``actor_kwargs`` go to :class:`TanhGaussianActor`.
