@@ -19,9 +19,24 @@ paper's.
 
 A cell is one (dataset, method, seed) at one budget. Each finished cell leaves one ``ParetoFrontResult`` JSON per
 variant in ``<out>/cells/`` (its ``metadata`` holds the machine, budget, timings and the command) and a plot in
-``<out>/plots/``; finished cells are never recomputed, so an interrupted run loses at most the cell in progress.
-The table (``--table``) is rebuilt from the cell files after every cell. ``--ray ADDRESS`` runs the cells as Ray
-tasks (the ``sb3-prmorl[ray]`` extra) instead of one after the other in this process.
+``<out>/plots/``; finished cells are never recomputed, so an interrupted run loses at most the cells in progress.
+The table (``--table``) is rebuilt from the cell files after every cell.
+
+``--ray ADDRESS`` runs the cells as Ray tasks (the ``sb3-prmorl[ray]`` extra) on the cluster at ``ADDRESS``
+(``host:port`` of its head, ``auto``) or, with ``local``, on a Ray started for this run. A task reserves as many
+CPUs as the cell's ``--torch-threads`` and runs torch on that many threads. A task lost to a dead worker process or
+node is run again (:data:`RAY_MAX_RETRIES` times at most); one that raises is not, and the sweep fails after the
+other cells are stored. The rule that keeps every cell written once and whole, however often its task ran:
+
+- only the driver (this process) writes cell files; a task returns its results and writes nothing, so a task run
+  twice (a retry, or Ray rebuilding a lost result) is stored once;
+- each file is written to a temporary file and hard-linked to its name, which fails where the name exists: a file
+  is never replaced or seen half-written;
+- a cell is complete when all its variants' files exist; a complete cell is neither run nor stored again, and the
+  files of an incomplete one (a store cut off between its variants) are removed before it is run again.
+
+One sweep writes a results folder at a time; a second one on the same folder skips the cells complete when it
+starts and, failing to link a file the first has written, keeps the first's.
 
 Usage::
 
@@ -48,7 +63,7 @@ import numpy as np
 import torch as th
 
 from sb3_prmorl import PRMORL, paper_settings
-from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl._io import write_text_atomic, write_text_exclusive
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset, collect_d4morl, load_dataset, save_dataset
@@ -99,6 +114,9 @@ DEFAULT_METHOD_STEPS = {"mocql": 400}
 DEFAULT_DIFFUSION_CANDIDATES = 5
 #: PRMORL methods adapted by default: Diffusion's adaptation (3,030 episodes) would take hours here.
 DEFAULT_ADAPT_METHODS = ("cvae", "mse")
+
+#: How often Ray runs a cell's task again after its worker process or node died (not after an error it raised).
+RAY_MAX_RETRIES = 3
 
 #: The unit the table writes each env's hypervolume in (the paper's).
 HV_UNITS = {"MO-HalfCheetah-v2": 1e6, "MO-Swimmer-v2": 1e4}
@@ -156,8 +174,12 @@ class CellSpec:
         return out / "cells" / f"{self.name}.{variant}.json"
 
     def is_done(self, out: Path) -> bool:
-        """Whether every variant's file exists (the last one is written last)."""
+        """Whether every variant's file exists (the cell is complete)."""
         return all(self.result_path(out, variant).is_file() for variant in self.variants)
+
+    def stored_files(self, out: Path) -> list[Path]:
+        """The variant files that exist (of an incomplete cell: a store cut off between its variants)."""
+        return [path for variant in self.variants if (path := self.result_path(out, variant)).is_file()]
 
 
 def code_version() -> dict[str, Any]:
@@ -179,6 +201,7 @@ def machine_info() -> dict[str, Any]:
         "node": platform.node(),
         "processor": platform.processor() or platform.machine(),
         "cpus": os.cpu_count(),
+        "pid": os.getpid(),
         "torch_threads": th.get_num_threads(),
         "python": platform.python_version(),
         "torch": th.__version__,
@@ -246,8 +269,18 @@ def run_cell(spec: CellSpec, dataset: MODataset) -> dict[str, dict[str, Any]]:
     return out
 
 
-def store_cell(spec: CellSpec, results: dict[str, dict[str, Any]], out: Path, dataset: MODataset | None) -> None:
-    """Write a finished cell's plots, then its JSON files (the last variant last: it marks the cell done)."""
+def store_cell(spec: CellSpec, results: dict[str, dict[str, Any]], out: Path, dataset: MODataset | None) -> bool:
+    """
+    Write a finished cell's plots and JSON files unless the cell is complete already (see the module's rule).
+
+    :param spec: the cell
+    :param results: what :func:`run_cell` returned for it
+    :param out: the results folder
+    :param dataset: its training data, drawn in the plots; ``None``: no plots
+    :return: whether this call wrote the cell (``False``: another writer had, and its files are kept)
+    """
+    if spec.is_done(out):
+        return False
     for variant in spec.variants:
         result = ParetoFrontResult.from_dict(results[variant])
         if dataset is not None:
@@ -255,8 +288,11 @@ def store_cell(spec: CellSpec, results: dict[str, dict[str, Any]], out: Path, da
                 result.plot(out / "plots" / f"{spec.name}.{variant}.png", dataset=dataset)
             except ImportError as error:  # matplotlib is an optional extra
                 print(f"no plot for {spec.name}: {error}", flush=True)
-    for variant in spec.variants:
-        write_text_atomic(spec.result_path(out, variant), json.dumps(results[variant], indent=1))
+    # all() stops at the first file another writer holds: that writer wrote (or is writing) the whole cell.
+    return all(
+        write_text_exclusive(spec.result_path(out, variant), json.dumps(results[variant], indent=1))
+        for variant in spec.variants
+    )
 
 
 def run_cells(
@@ -265,43 +301,69 @@ def run_cells(
     out: Path,
     on_done: Callable[[], None],
     ray_address: str | None = None,
-    ray_num_cpus: float = 1.0,
+    runner: Callable[[CellSpec, MODataset], dict[str, dict[str, Any]]] = run_cell,
 ) -> None:
     """
-    Run every unfinished cell, in this process or as Ray tasks, storing each as it finishes.
+    Run every incomplete cell, in this process or as Ray tasks, storing each as it finishes.
 
     :param specs: the cells
     :param datasets: the training data by dataset name
     :param out: the results folder
     :param on_done: called after each stored cell (rebuilds the table)
-    :param ray_address: a Ray cluster address (``"auto"``, ``"ray://host:10001"``, ``"local"``); ``None``: in process
-    :param ray_num_cpus: CPUs a Ray task reserves
+    :param ray_address: a Ray cluster address (``"auto"``, ``"host:port"``, ``"ray://host:10001"``) or ``"local"``
+        (start a Ray for this run); ``None``: in this process
+    :param runner: what runs one cell: :func:`run_cell`, or a wrapper around it (that logs each attempt, say)
+    :raises SystemExit: a cell's Ray task raised or ran out of retries (after the other cells are stored)
     """
     pending = [spec for spec in specs if not spec.is_done(out)]
     print(f"{len(specs) - len(pending)} of {len(specs)} cells already done; {len(pending)} to run", flush=True)
+    for spec in pending:
+        for path in spec.stored_files(out):
+            print(f"removing {path}: its cell was not stored whole", flush=True)
+            path.unlink()
+
+    def store(spec: CellSpec, results: dict[str, dict[str, Any]]) -> None:
+        if not store_cell(spec, results, out, datasets[spec.dataset]):
+            print(f"  {spec.name}: stored by another writer meanwhile; kept its files", flush=True)
+            return
+        report_cell(spec, results)
+        on_done()
+
     if ray_address is None:
         for index, spec in enumerate(pending):
             print(f"[{index + 1}/{len(pending)}] {spec.name} ...", flush=True)
-            results = run_cell(spec, datasets[spec.dataset])
-            store_cell(spec, results, out, datasets[spec.dataset])
-            report_cell(spec, results)
-            on_done()
+            store(spec, runner(spec, datasets[spec.dataset]))
         return
     try:
         import ray
     except ImportError as error:
         raise SystemExit("--ray needs Ray: pip install 'sb3-prmorl[ray]'") from error
-    ray.init(address=None if ray_address == "local" else ray_address)
-    remote = ray.remote(num_cpus=ray_num_cpus)(run_cell)
-    refs = {name: ray.put(datasets[name]) for name in {spec.dataset for spec in pending}}
-    running = {remote.remote(spec, refs[spec.dataset]): spec for spec in pending}
-    while running:
-        (ready,), _ = ray.wait(list(running), num_returns=1)
-        spec = running.pop(ready)
-        results = ray.get(ready)
-        store_cell(spec, results, out, datasets[spec.dataset])
-        report_cell(spec, results)
-        on_done()
+    failed = []
+    ray.init(address=ray_address)
+    try:
+        # Ship this module's code (CellSpec, run_cell) with the tasks: workers need sb3_prmorl, not benchmarks/.
+        if __name__ != "__main__":
+            ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+        # retry_exceptions=False: a dead worker or node is retried, an error the cell raised is not.
+        remote = ray.remote(max_retries=RAY_MAX_RETRIES, retry_exceptions=False)(runner)
+        refs = {name: ray.put(datasets[name]) for name in {spec.dataset for spec in pending}}
+        running = {
+            remote.options(num_cpus=spec.torch_threads or 1).remote(spec, refs[spec.dataset]): spec for spec in pending
+        }
+        while running:
+            (ready,), _ = ray.wait(list(running), num_returns=1)
+            spec = running.pop(ready)
+            try:
+                results = ray.get(ready)
+            except ray.exceptions.RayError as error:
+                print(f"  {spec.name} failed: {error}", flush=True)
+                failed.append(spec.name)
+                continue
+            store(spec, results)
+    finally:
+        ray.shutdown()
+    if failed:
+        raise SystemExit(f"{len(failed)} cell(s) failed: {', '.join(failed)}")
 
 
 def report_cell(spec: CellSpec, results: dict[str, dict[str, Any]]) -> None:
@@ -687,8 +749,12 @@ def add_common_arguments(
         help="torch threads (default 1: on 2 shared cores, 2 threads ran MSE training 9x slower than 1)",
     )
     parser.add_argument("--max-steps", type=int, help="cut evaluation episodes (smoke tests only; default: the env's)")
-    parser.add_argument("--ray", metavar="ADDRESS", help="run cells as Ray tasks on this cluster ('local': start one)")
-    parser.add_argument("--ray-cpus", type=float, default=1.0, help="CPUs per Ray task (default 1)")
+    parser.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run cells as Ray tasks, each reserving --torch-threads CPUs, on the cluster whose head is at ADDRESS "
+        "(host:port, 'auto'; 'local': start a Ray for this run)",
+    )
     parser.add_argument("--table-only", action="store_true", help="rebuild the table from the cell files and stop")
 
 
@@ -794,7 +860,7 @@ def main() -> None:
         write_text_atomic(args.table, "\n".join(lines))
 
     if not args.table_only:
-        run_cells(specs, datasets, args.out, write_table, args.ray, args.ray_cpus)
+        run_cells(specs, datasets, args.out, write_table, args.ray)
     write_table()
     print(f"wrote {args.table} ({time.perf_counter() - started:.0f} s)", flush=True)
 

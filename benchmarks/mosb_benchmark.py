@@ -144,7 +144,7 @@ def main() -> None:
         write_text_atomic(args.table, "\n".join(lines))
 
     if not args.table_only:
-        run_cells(specs, datasets, args.out, write_table, args.ray, args.ray_cpus)
+        run_cells(specs, datasets, args.out, write_table, args.ray)
     write_table()
     print(f"wrote {args.table} ({time.perf_counter() - started:.0f} s)", flush=True)
 

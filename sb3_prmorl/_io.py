@@ -1,4 +1,4 @@
-"""Atomic file writes: write to a temporary file beside the target, then rename it into place."""
+"""Atomic file writes: write to a temporary file beside the target, then rename (or hard-link) it into place."""
 
 from __future__ import annotations
 
@@ -10,13 +10,16 @@ from pathlib import Path
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], exclusive: bool = False) -> Iterator[Path]:
     """
     Yield a temporary path in the target's folder; on success it replaces ``path`` in one ``os.replace``.
 
     A reader never sees a half-written file, and a failed write leaves the old file (if any) untouched.
 
     :param path: the final file path; its folder is created if missing
+    :param exclusive: never replace an existing ``path``: the file is hard-linked into place, which fails with
+        :class:`FileExistsError` (leaving ``path`` as it was) where ``path`` exists, even when another process
+        created it a moment before
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -30,7 +33,10 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
+        if exclusive:
+            os.link(tmp, target)
+        else:
+            os.replace(tmp, target)
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -45,3 +51,19 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
     """
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+def write_text_exclusive(path: str | os.PathLike[str], text: str) -> bool:
+    """
+    Write ``text`` (UTF-8) to ``path`` atomically unless ``path`` exists; of several concurrent writers one wins.
+
+    :param path: the file path
+    :param text: the content
+    :return: whether this call wrote the file (``False``: it existed and was left as it was)
+    """
+    try:
+        with atomic_path(path, exclusive=True) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    except FileExistsError:
+        return False
+    return True

@@ -1,14 +1,19 @@
-"""The paper-table benchmarks run each cell once: a finished cell is stored and never recomputed."""
+"""The paper-table benchmarks run each cell once: a finished cell is stored whole, once, and never recomputed."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
+import json
+import os
+import secrets
 import sys
 from pathlib import Path
 
 import pytest
 
 from sb3_prmorl import load_dataset
+from sb3_prmorl._io import write_text_exclusive
 from sb3_prmorl.evaluation import ParetoFrontResult
 
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
@@ -74,3 +79,63 @@ def test_ray_path_names_the_extra(bench, tmp_path: Path, monkeypatch: pytest.Mon
     with pytest.raises(SystemExit, match=r"sb3-prmorl\[ray\]"):
         bench.run_cells([_cell(bench, "bcp", adapt=False)], {"toy": load_dataset("embedded")}, tmp_path,
                         lambda: None, ray_address="auto")  # fmt: skip
+
+
+def test_exclusive_write_never_replaces(tmp_path: Path) -> None:
+    target = tmp_path / "sub" / "cell.json"
+    assert write_text_exclusive(target, "first")
+    assert not write_text_exclusive(target, "second")
+    assert target.read_text() == "first"
+    assert [path.name for path in target.parent.iterdir()] == ["cell.json"]  # no temporary file left
+
+
+def test_a_complete_cell_is_never_rewritten(bench, tmp_path: Path) -> None:
+    dataset = load_dataset("embedded")
+    spec = _cell(bench, "bcp", adapt=False)
+    bench.run_cells([spec], {"toy": dataset}, tmp_path, lambda: None)
+    path = spec.result_path(tmp_path, "front")
+    before = (path.read_text(), path.stat().st_ino, path.stat().st_mtime_ns)
+    results = {"front": json.loads(before[0])}
+    results["front"]["hypervolume"] = -1.0  # a second run of the cell (a retried task, another sweep)
+    assert not bench.store_cell(spec, results, tmp_path, dataset)
+    assert (path.read_text(), path.stat().st_ino, path.stat().st_mtime_ns) == before
+
+
+def test_an_incomplete_cell_is_run_again_whole(bench, tmp_path: Path) -> None:
+    spec = _cell(bench, "mse", adapt=True)
+    stale = spec.result_path(tmp_path, "fixed")
+    stale.parent.mkdir(parents=True)
+    stale.write_text("a store cut off before the adapted variant")
+    assert not spec.is_done(tmp_path)
+    bench.run_cells([spec], {"toy": load_dataset("embedded")}, tmp_path, lambda: None)
+    fixed = ParetoFrontResult.from_json(stale)
+    adapted = ParetoFrontResult.from_json(spec.result_path(tmp_path, "adapted"))
+    assert fixed.metadata["finished_utc"] == adapted.metadata["finished_utc"]  # both from the one new run
+
+
+def test_ray_runs_a_raising_cell_once_and_sets_threads(bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    ray = pytest.importorskip("ray")
+    token = tmp_path / "ray_token"
+    token.write_text(secrets.token_hex(32))
+    monkeypatch.setenv("RAY_AUTH_TOKEN_PATH", str(token))  # the Ray started here needs one, kept out of ~/.ray
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the runner below travels to the worker
+    attempts = tmp_path / "attempts.txt"
+
+    def logged(spec, dataset):
+        with open(attempts, "a") as log:
+            log.write(spec.name + "\n")
+        return bench.run_cell(spec, dataset)
+
+    good = dataclasses.replace(_cell(bench, "bcp", adapt=False), torch_threads=1)
+    bad = dataclasses.replace(good, name="toy_bad", model_kwargs={"no_such_argument": 1})
+    dataset = load_dataset("embedded")
+    with pytest.raises(SystemExit, match="1 cell.* failed: toy_bad"):
+        bench.run_cells([good, bad], {"toy": dataset}, tmp_path / "ray", lambda: None, "local", runner=logged)
+    assert sorted(attempts.read_text().split()) == ["toy_bad", "toy_bcp"]  # the raising cell ran once
+    assert not bad.is_done(tmp_path / "ray")
+    front = ParetoFrontResult.from_json(good.result_path(tmp_path / "ray", "front"))
+    assert front.metadata["machine"]["torch_threads"] == 1 and front.metadata["machine"]["pid"] != os.getpid()
+
+    bench.run_cells([good], {"toy": dataset}, tmp_path / "serial", lambda: None)
+    serial = ParetoFrontResult.from_json(good.result_path(tmp_path / "serial", "front"))
+    assert front.to_dict() | {"metadata": None} == serial.to_dict() | {"metadata": None}
