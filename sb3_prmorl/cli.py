@@ -286,7 +286,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument(
         "--paper-settings",
         action="store_true",
-        help="the paper's w_hat input, cosine learning rate over 1e6 steps and policy_delay 2 (PAPER_SETTINGS)",
+        help="the paper's w_hat input, learning rate 3e-4 on a cosine over 1e6 steps, policy_delay 2 (PAPER_SETTINGS)",
     )
     precision = train.add_mutually_exclusive_group()
     precision.add_argument(
