@@ -428,8 +428,8 @@ class DiffusionPolicy(PRMORLPolicy):
     default_bc_scale = 100.0
     default_max_grad_norm = 5.0
     # At CPU budgets the diffusion behaviour model is what learns slowly: an actor update at every critic step and
-    # a rate of 1e-3 let it reach the data's front within 10,000 steps (README, "Where this differs"). The paper's
-    # 3e-4 and 2 stay reachable through PAPER_SETTINGS.
+    # a rate of 1e-3 took the HalfCheetah amateur front to the data's own within 10,000 steps (README, "Where this
+    # differs"). The paper's 3e-4 and 2 stay reachable through PAPER_SETTINGS.
     default_learning_rate = 1e-3
     default_policy_delay = 1
 
