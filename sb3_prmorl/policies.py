@@ -295,6 +295,17 @@ class OfflineMOPolicy(BasePolicy):
 
         return load_policy(cls, path, device, allow_pickle)
 
+    def _build_critic(self, input_dim: int, lr_schedule: Schedule) -> None:
+        """The vector critic ensemble with its optimiser, and its target, which follows it by copying only."""
+        self.critic = VectorCritic(input_dim, self.n_objectives, self.n_critics, self.critic_arch)
+        self.critic_target = VectorCritic(input_dim, self.n_objectives, self.n_critics, self.critic_arch)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.requires_grad_(False)
+        self.critic_target.train(False)
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+
     # --- inputs -------------------------------------------------------------------------------------------
 
     def set_observation_statistics(self, mean: np.ndarray, std: np.ndarray) -> None:
@@ -359,18 +370,11 @@ class PRMORLPolicy(OfflineMOPolicy):
         self.actor = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
         self.actor_target = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
         self.actor_target.load_state_dict(self.actor.state_dict())
-        self.critic = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target.load_state_dict(self.critic.state_dict())
+        self._build_critic(critic_dim, lr_schedule)
         # Targets are only ever updated by copying, never by gradients.
         self.actor_target.requires_grad_(False)
-        self.critic_target.requires_grad_(False)
-        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
-        self.critic.optimizer = self.optimizer_class(
-            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
-        )
         self.actor_target.train(False)
-        self.critic_target.train(False)
+        self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
 
     def target_actions(self, conditions: th.Tensor) -> th.Tensor:
         """Next actions for the critic target, from the target actor."""

@@ -18,7 +18,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_prmorl.policies import OBS_STD_EPS, MSEActor, OfflineMOPolicy, VectorCritic, mlp
+from sb3_prmorl.policies import OBS_STD_EPS, MSEActor, OfflineMOPolicy, mlp
 
 #: Bounds of the Gaussian actor's log standard deviation (SAC's).
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
@@ -168,13 +168,5 @@ class MOCQLPolicy(OfflineMOPolicy):
         condition_dim = self.obs_dim + self.n_objectives
         critic_dim = condition_dim + self.action_dim
         self.actor = self.actor_class(condition_dim, self.action_dim, **self.actor_kwargs)
-        self.critic = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target = VectorCritic(critic_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target.load_state_dict(self.critic.state_dict())
-        # The target only ever follows the critic by Polyak averaging.
-        self.critic_target.requires_grad_(False)
-        self.critic_target.train(False)
+        self._build_critic(critic_dim, lr_schedule)
         self.actor.optimizer = self.optimizer_class(self.actor.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)
-        self.critic.optimizer = self.optimizer_class(
-            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
-        )
