@@ -70,9 +70,10 @@ from sb3_prmorl.preferences import evaluation_preferences
 METHODS: dict[str, tuple[str, type, str, dict[str, Any]]] = {
     "mse": ("PRMORL MSE", PRMORL, "MSEPolicy", {}),
     "mse-paper": ("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", {}),
-    "mse-delay1": ("PRMORL MSE, policy_delay 1", PRMORL, "MSEPolicy", {"policy_delay": 1}),
-    "mse-eta10": ("PRMORL MSE, eta 10", PRMORL, "MSEPolicy", {"bc_scale": 10.0}),
-    "mse-bf16": ("PRMORL MSE, bf16", PRMORL, "MSEPolicy", {"use_bf16": True}),
+    # policy_delay 2 was MSE's default when these three were measured.
+    "mse-delay2": ("PRMORL MSE, policy_delay 2 (the paper's)", PRMORL, "MSEPolicy", {"policy_delay": 2}),
+    "mse-eta10": ("PRMORL MSE, eta 10, policy_delay 2", PRMORL, "MSEPolicy", {"bc_scale": 10.0, "policy_delay": 2}),
+    "mse-bf16": ("PRMORL MSE, bf16, policy_delay 2", PRMORL, "MSEPolicy", {"use_bf16": True, "policy_delay": 2}),
     "cvae": ("PRMORL CVAE", PRMORL, "CVAEPolicy", {}),
     "cvae-paper": ("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", {}),
     "diffusion": ("PRMORL Diffusion", PRMORL, "DiffusionPolicy", {}),

@@ -8,7 +8,8 @@ policy); on a 2-core CPU that is hours per env, so small budgets are for smoke r
 Usage::
 
     python benchmarks/make_mosb_datasets.py --env MOSB-HalfCheetah-v5 --kinds medium medium-replay \\
-        [--train-timesteps 200000] [--n-steps 1000000] [--expert-timesteps 1000000] [--out benchmarks/cache]
+        [--train-timesteps 200000] [--target-return 4800] [--n-steps 1000000] [--expert-timesteps 1000000] \\
+        [--out benchmarks/cache]
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+
+import torch
 
 from sb3_prmorl.data.d4rl import load_d4rl
 from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb_datasets
@@ -28,9 +31,15 @@ def main() -> None:
     parser.add_argument("--train-timesteps", type=int, default=200_000)
     parser.add_argument("--n-steps", type=int, default=1_000_000)
     parser.add_argument("--expert-timesteps", type=int, default=None)
+    parser.add_argument(
+        "--target-return", type=float, help="stop the medium training at this mean return (D4RL: a third of expert)"
+    )
+    parser.add_argument("--eval-every", type=int, default=10_000, help="SAC steps between those evaluations")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/cache"))
     args = parser.parse_args()
+    torch.set_num_threads(args.threads)
     paths = collect_mosb_datasets(
         args.env,
         args.out,
@@ -39,6 +48,8 @@ def main() -> None:
         n_steps=args.n_steps,
         expert_timesteps=args.expert_timesteps,
         seed=args.seed,
+        target_return=args.target_return,
+        eval_every=args.eval_every,
     )
     for path in paths.values():
         summary = load_d4rl(path).summary()

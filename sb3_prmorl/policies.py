@@ -392,6 +392,9 @@ class MSEPolicy(PRMORLPolicy):
 
     actor_class = MSEActor
     default_bc_scale = 50.0
+    # An actor update at every critic step: equal Hv and EU at 10k steps on HalfCheetah and Swimmer amateur data (3
+    # seeds each), ahead early, and 10% more EU on held-out data (README, "Where this differs").
+    default_policy_delay = 1
 
     def __init__(self, *args: Any, target_policy_noise: float = 0.2, target_noise_clip: float = 0.5, **kwargs: Any):
         self.target_policy_noise = target_policy_noise

@@ -59,7 +59,7 @@ class PRMORL(OfflineMOAlgorithm):
         ``"augmented"`` the paper's ``w_hat = ((1 - w_bc) w, w_bc)`` (see
         :func:`~sb3_prmorl.preferences.preference_features`)
     :param policy_delay: one actor (and target) update every ``policy_delay`` critic updates; ``None`` takes the
-        policy's default (``default_policy_delay``: Diffusion 1, others 2)
+        policy's default (``default_policy_delay``: MSE and Diffusion 1, CVAE 2)
     :param max_grad_norm: gradient-norm clip of actor and critic; ``None`` takes the policy's default
         (Diffusion 5, others 100)
     :param n_critics: size of the critic ensemble

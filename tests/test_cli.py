@@ -91,7 +91,7 @@ def test_bad_inputs_are_reported(dataset_file, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("flag", "expected"), [([], ("separate", None, 2)), (["--paper-settings"], ("augmented", 1_000_000, 2))]
+    ("flag", "expected"), [([], ("separate", None, 1)), (["--paper-settings"], ("augmented", 1_000_000, 2))]
 )
 def test_train_paper_settings(dataset_file, tmp_path, flag, expected):
     run = tmp_path / "run"

@@ -49,3 +49,21 @@ def test_medium_replay_is_the_training_buffer(tmp_path):
     )
     dataset = _check(path, "MOSB-Hopper-v5", 200)
     assert dataset.terminals.sum() >= 2
+
+
+def test_medium_training_stops_at_the_target_return(tmp_path):
+    # Any return reaches -inf: training stops at the first evaluation, and the file records where and why.
+    path = collect_mosb(
+        "MOSB-HalfCheetah-v5",
+        "medium-replay",
+        tmp_path / "d.hdf5",
+        train_timesteps=400,
+        sac_kwargs=TINY_SAC,
+        env_kwargs={"max_episode_steps": 20},
+        target_return=-np.inf,
+        eval_every=150,
+    )
+    dataset = _check(path, "MOSB-HalfCheetah-v5", 150)
+    metadata = dataset.metadata["file_metadata"]
+    assert metadata["train_timesteps"] == 150 and metadata["train_timesteps_cap"] == 400
+    assert [row["timesteps"] for row in metadata["evaluations"]] == [150]

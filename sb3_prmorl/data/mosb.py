@@ -21,12 +21,13 @@ from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_prmorl.data.d4rl import save_d4rl
 from sb3_prmorl.envs import make_env
 from sb3_prmorl.version import __version__
 
-__all__ = ["MOSB_KINDS", "ScalarRewardRecorder", "collect_mosb", "collect_mosb_datasets"]
+__all__ = ["MOSB_KINDS", "ScalarRewardRecorder", "StopAtReturn", "collect_mosb", "collect_mosb_datasets"]
 
 #: The dataset kinds :func:`collect_mosb` makes.
 MOSB_KINDS = ("medium", "medium-replay", "medium-expert")
@@ -92,6 +93,43 @@ class ScalarRewardRecorder(gym.Wrapper):
         return arrays
 
 
+class StopAtReturn(BaseCallback):
+    """
+    Stops an SB3 agent trained on a :class:`ScalarRewardRecorder` env at the first evaluation whose mean scalar
+    return reaches ``target``: D4RL's "medium" policies were stopped at about a third of an expert's return.
+
+    :param env: a fresh env of the same id, for the evaluations
+    :param target: the mean scalar return to stop at
+    :param every: agent steps between evaluations
+    :param seed: seeds the evaluation episodes
+    :param n_episodes: episodes of the stochastic policy per evaluation (the data are collected stochastically)
+    """
+
+    def __init__(self, env: gym.Env, target: float, every: int, seed: int, n_episodes: int = 2) -> None:
+        super().__init__()
+        self.env = ScalarRewardRecorder(env)
+        self.env.recording = False
+        self.target, self.every, self.seed, self.n_episodes = target, every, seed, n_episodes
+        #: each evaluation's agent steps and mean return
+        self.history: list[dict[str, float]] = []
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.every:
+            return True
+        returns = []
+        for episode in range(self.n_episodes):
+            observation, _ = self.env.reset(seed=self.seed + self.num_timesteps + episode)
+            done, total = False, 0.0
+            while not done:
+                action, _ = self.model.predict(observation, deterministic=False)
+                observation, reward, terminated, truncated, _ = self.env.step(action)
+                total, done = total + reward, terminated or truncated
+            returns.append(total)
+        mean_return = float(np.mean(returns))
+        self.history.append({"timesteps": self.num_timesteps, "mean_return": round(mean_return, 2)})
+        return mean_return < self.target
+
+
 def _rollout(model: Any, env_id: str, n_steps: int, seed: int, env_kwargs: dict[str, Any]) -> dict[str, np.ndarray]:
     """``n_steps`` transitions of the SAC policy (stochastic, as D4RL's were), episode after episode."""
     recorder = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
@@ -116,6 +154,8 @@ def collect_mosb(
     sac_kwargs: dict[str, Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     progress_bar: bool = False,
+    target_return: float | None = None,
+    eval_every: int = 10_000,
 ) -> Path:
     """
     Train SAC on the scalar reward of a ``MOSB-*-v5`` env and write a D4RL-layout file of the chosen kind.
@@ -125,13 +165,17 @@ def collect_mosb(
         (every transition of those ``train_timesteps``, the replay buffer), or ``"medium-expert"`` (``n_steps``
         of the medium policy followed by ``n_steps`` of the same agent trained on to ``expert_timesteps``)
     :param path: the ``.hdf5`` file to write
-    :param train_timesteps: SAC steps to the medium policy (D4RL stopped at about a third of expert return)
+    :param train_timesteps: SAC steps to the medium policy; with ``target_return``, the most it may take
     :param n_steps: transitions per rolled-out policy
     :param expert_timesteps: total SAC steps of the expert (``"medium-expert"`` only; default 5x medium)
     :param seed: seeds SAC and the envs
     :param sac_kwargs: further arguments of ``stable_baselines3.SAC``
     :param env_kwargs: arguments of the env
     :param progress_bar: show SAC's progress bar
+    :param target_return: stop the medium training at the first evaluation whose mean scalar return (2 episodes
+        of the stochastic policy, as the data are collected) reaches this, as D4RL stopped at about a third of an
+        expert's return (HalfCheetah medium: about 4,800); ``None`` trains ``train_timesteps``
+    :param eval_every: SAC steps between those evaluations
     :return: the path written
     """
     written = _collect(
@@ -144,6 +188,8 @@ def collect_mosb(
         sac_kwargs,
         env_kwargs,
         progress_bar,
+        target_return,
+        eval_every,
     )
     return written[kind]
 
@@ -159,6 +205,8 @@ def collect_mosb_datasets(
     sac_kwargs: dict[str, Any] | None = None,
     env_kwargs: dict[str, Any] | None = None,
     progress_bar: bool = False,
+    target_return: float | None = None,
+    eval_every: int = 10_000,
 ) -> dict[str, Path]:
     """
     Several kinds from one SAC agent, as D4RL made them: the medium-replay buffer is the one that led to the
@@ -174,11 +222,23 @@ def collect_mosb_datasets(
     :param sac_kwargs: see :func:`collect_mosb`
     :param env_kwargs: see :func:`collect_mosb`
     :param progress_bar: see :func:`collect_mosb`
+    :param target_return: see :func:`collect_mosb`
+    :param eval_every: see :func:`collect_mosb`
     :return: the path written for each kind
     """
     paths = {kind: Path(folder) / f"{env_id}_{kind}.hdf5" for kind in kinds}
     return _collect(
-        env_id, paths, train_timesteps, n_steps, expert_timesteps, seed, sac_kwargs, env_kwargs, progress_bar
+        env_id,
+        paths,
+        train_timesteps,
+        n_steps,
+        expert_timesteps,
+        seed,
+        sac_kwargs,
+        env_kwargs,
+        progress_bar,
+        target_return,
+        eval_every,
     )
 
 
@@ -192,6 +252,8 @@ def _collect(
     sac_kwargs: dict[str, Any] | None,
     env_kwargs: dict[str, Any] | None,
     progress_bar: bool,
+    target_return: float | None,
+    eval_every: int,
 ) -> dict[str, Path]:
     from stable_baselines3 import SAC
 
@@ -200,13 +262,19 @@ def _collect(
         raise ValueError(f"kinds must be among {MOSB_KINDS}, got {list(paths)}")
     env_kwargs = dict(env_kwargs or {})
     expert_timesteps = expert_timesteps if expert_timesteps is not None else 5 * train_timesteps
+    if target_return is not None and eval_every < 1:
+        raise ValueError(f"eval_every must be >= 1, got {eval_every}")
     if "medium-expert" in paths and expert_timesteps <= train_timesteps:
         raise ValueError(f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({train_timesteps})")
     started = time.time()
     training = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     training.reset(seed=seed)
     model = SAC("MlpPolicy", training, seed=seed, verbose=0, **(sac_kwargs or {}))
-    model.learn(total_timesteps=train_timesteps, progress_bar=progress_bar)
+    stop = None
+    if target_return is not None:
+        stop = StopAtReturn(make_env(env_id, **env_kwargs), target_return, eval_every, seed + 3)
+    model.learn(total_timesteps=train_timesteps, progress_bar=progress_bar, callback=stop)
+    medium_timesteps = model.num_timesteps
     data: dict[str, dict[str, np.ndarray]] = {}
     if "medium-replay" in paths:
         data["medium-replay"] = training.take()
@@ -214,7 +282,7 @@ def _collect(
         data["medium"] = _rollout(model, env_id, n_steps, seed + 1, env_kwargs)
     if "medium-expert" in paths:
         training.recording = False  # the expert's training transitions are not part of the data
-        model.learn(total_timesteps=expert_timesteps - train_timesteps, reset_num_timesteps=False)
+        model.learn(total_timesteps=expert_timesteps - medium_timesteps, reset_num_timesteps=False)
         expert = _rollout(model, env_id, n_steps, seed + 2, env_kwargs)
         data["medium-expert"] = {key: np.concatenate((data["medium"][key], expert[key])) for key in expert}
     training.close()
@@ -226,7 +294,10 @@ def _collect(
             "env_id": env_id,
             "kind": kind,
             "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
-            "train_timesteps": train_timesteps,
+            "train_timesteps": medium_timesteps,
+            "train_timesteps_cap": train_timesteps,
+            "target_return": target_return,
+            "evaluations": stop.history if stop is not None else [],
             "expert_timesteps": expert_timesteps if kind == "medium-expert" else None,
             "n_steps": n_steps,
             "seed": seed,
