@@ -136,6 +136,10 @@ def cmd_train(args: argparse.Namespace) -> None:
 
     dataset = _load_dataset(args.dataset)
     output = Path(args.output)
+    settings = dict(PAPER_SETTINGS) if args.paper_settings else {}
+    # An explicit flag wins over the paper's setting; left out, each takes the policy's default.
+    settings.update({key: value for key, value in (("learning_rate", args.learning_rate),
+                     ("policy_delay", args.policy_delay)) if value is not None})  # fmt: skip
     model = PRMORL(
         args.policy,
         dataset=dataset,
@@ -146,7 +150,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         device=args.device,
         verbose=args.verbose,
         use_bf16=args.bf16,
-        **(PAPER_SETTINGS if args.paper_settings else {}),
+        **settings,
     )
     formats = ["csv"] + (["stdout"] if args.verbose else [])
     model.set_logger(configure(str(output), formats))
@@ -283,6 +287,10 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--batch-size", type=int, default=256)
     train.add_argument("--theta", type=float, default=0.0, help="PrefID threshold (default 0)")
     train.add_argument("--bc-scale", type=float, help="eta (default: the policy's D4MORL value)")
+    train.add_argument("--learning-rate", type=float, help="Adam rate (default: the policy's, e.g. MSE 3e-4)")
+    train.add_argument(
+        "--policy-delay", type=int, help="critic updates per actor update (default: the policy's, MSE 1)"
+    )
     train.add_argument(
         "--paper-settings",
         action="store_true",

@@ -91,7 +91,12 @@ def test_bad_inputs_are_reported(dataset_file, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("flag", "expected"), [([], ("separate", None, 1)), (["--paper-settings"], ("augmented", 1_000_000, 2))]
+    ("flag", "expected"),
+    [
+        ([], ("separate", None, 1)),
+        (["--paper-settings"], ("augmented", 1_000_000, 2)),
+        (["--paper-settings", "--policy-delay", "3"], ("augmented", 1_000_000, 3)),
+    ],
 )
 def test_train_paper_settings(dataset_file, tmp_path, flag, expected):
     run = tmp_path / "run"
