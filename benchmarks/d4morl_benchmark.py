@@ -61,14 +61,15 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from core import DATASETS as CORE_DATASETS
+from core import PAPER_HV, code_version, format_value, load_d4morl_dataset, machine_info
 
 from sb3_prmorl import PRMORL, paper_settings
 from sb3_prmorl._io import write_text_atomic, write_text_exclusive
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.cli import behaviour_row
-from sb3_prmorl.data import MODataset, collect_d4morl, load_dataset, save_dataset
+from sb3_prmorl.data import MODataset
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
-from sb3_prmorl.version import __version__
 
 #: The classes a cell can train, by the name a :class:`CellSpec` carries (names travel to Ray workers).
 MODEL_CLASSES: dict[str, type] = {"PRMORL": PRMORL, "BCP": BCP, "MOCQL": MOCQL, "MORvS": MORvS}
@@ -83,25 +84,12 @@ METHODS: dict[str, tuple[str, str, str]] = {
     "mse": ("MSE", "PRMORL", "MSEPolicy"),
 }
 
-#: The D4MORL-style datasets: name -> (env id, PGMORL folder, quality).
+#: The D4MORL-style datasets of the core's registry: name -> (env id, PGMORL folder, quality).
 DATASETS: dict[str, tuple[str, str, str]] = {
-    "halfcheetah-amateur": ("MO-HalfCheetah-v2", "HalfCheetah-v2", "amateur"),
-    "halfcheetah-expert": ("MO-HalfCheetah-v2", "HalfCheetah-v2", "expert"),
-    "swimmer-amateur": ("MO-Swimmer-v2", "Swimmer-v2", "amateur"),
-    "swimmer-expert": ("MO-Swimmer-v2", "Swimmer-v2", "expert"),
+    name: (data.env_id, *data.source)
+    for name, data in CORE_DATASETS.items()
+    if data.paper_data.startswith("d4morl-") and data.gap_variant is None
 }
-
-#: The paper's Table 1 (hypervolume, in the units of :data:`HV_UNITS`), columns as :data:`METHODS` plus "B".
-PAPER_HV: dict[str, dict[str, float]] = {
-    "halfcheetah-amateur": {"B": 5.68, "bcp": 5.42, "mocql": 5.59, "morvs": 5.74, "diffusion": 5.72, "cvae": 5.74,
-                            "mse": 5.75},
-    "halfcheetah-expert": {"B": 5.79, "bcp": 5.60, "mocql": 5.65, "morvs": 5.75, "diffusion": 5.76, "cvae": 5.75,
-                           "mse": 5.76},
-    "swimmer-amateur": {"B": 2.11, "bcp": 2.79, "mocql": 2.94, "morvs": 2.79, "diffusion": 3.11, "cvae": 3.14,
-                        "mse": 3.02},
-    "swimmer-expert": {"B": 3.25, "bcp": 3.18, "mocql": 2.26, "morvs": 3.22, "diffusion": 3.19, "cvae": 3.14,
-                       "mse": 3.15},
-}  # fmt: skip
 
 #: The default budget: chosen from measured cells so that the whole default run fits about an hour here.
 DEFAULT_STEPS = 1500
@@ -180,33 +168,6 @@ class CellSpec:
     def stored_files(self, out: Path) -> list[Path]:
         """The variant files that exist (of an incomplete cell: a store cut off between its variants)."""
         return [path for variant in self.variants if (path := self.result_path(out, variant)).is_file()]
-
-
-def code_version() -> dict[str, Any]:
-    """The git commit of the library run and whether ``sb3_prmorl/`` had uncommitted changes (others share it)."""
-    import subprocess
-
-    def git(*command: str) -> str:
-        try:
-            return subprocess.run(["git", *command], capture_output=True, text=True, timeout=30).stdout.strip()
-        except (OSError, subprocess.SubprocessError):
-            return ""
-
-    return {"commit": git("rev-parse", "HEAD"), "library_changes": git("status", "--porcelain", "sb3_prmorl")}
-
-
-def machine_info() -> dict[str, Any]:
-    """The machine a cell ran on."""
-    return {
-        "node": platform.node(),
-        "processor": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
-        "pid": os.getpid(),
-        "torch_threads": th.get_num_threads(),
-        "python": platform.python_version(),
-        "torch": th.__version__,
-        "sb3_prmorl": __version__,
-    }
 
 
 def run_cell(spec: CellSpec, dataset: MODataset) -> dict[str, dict[str, Any]]:
@@ -341,9 +302,11 @@ def run_cells(
     failed = []
     ray.init(address=ray_address)
     try:
-        # Ship this module's code (CellSpec, run_cell) with the tasks: workers need sb3_prmorl, not benchmarks/.
-        if __name__ != "__main__":
-            ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+        # Ship this module's code (CellSpec, run_cell) and the core's with the tasks: workers need sb3_prmorl, not
+        # benchmarks/.
+        for module in ("core", __name__):
+            if module != "__main__":
+                ray.cloudpickle.register_pickle_by_value(sys.modules[module])
         # retry_exceptions=False: a dead worker or node is retried, an error the cell raised is not.
         remote = ray.remote(max_retries=RAY_MAX_RETRIES, retry_exceptions=False)(runner)
         refs = {name: ray.put(datasets[name]) for name in {spec.dataset for spec in pending}}
@@ -382,36 +345,6 @@ def report_cell(spec: CellSpec, results: dict[str, dict[str, Any]]) -> None:
 # --- data -----------------------------------------------------------------------------------------------------
 
 
-def cache_path(cache: Path, env_id: str, n_trajectories: int, quality: str) -> Path:
-    """The file name ``benchmarks/d4morl_datasets.py`` caches a collection under."""
-    return cache / f"{env_id}_{n_trajectories}_{quality}_uniform.h5"
-
-
-def load_d4morl_dataset(
-    env_id: str, folder: str, quality: str, n_trajectories: int, pgmorl: Path | None, cache: Path
-) -> MODataset:
-    """
-    The first ``n_trajectories`` trajectories of the smallest cached collection that holds that many; without
-    one, collect ``n_trajectories`` with the PGMORL policies (seed 0) and cache them.
-    """
-    cached = []
-    for path in cache.glob(f"{env_id}_*_{quality}_uniform.h5"):
-        size = path.name[len(env_id) + 1 :].split("_", 1)[0]
-        if size.isdigit() and int(size) >= n_trajectories:
-            cached.append((int(size), path))
-    if cached:
-        dataset = load_dataset(min(cached)[1])
-    else:
-        if pgmorl is None:
-            raise SystemExit(f"no cached {env_id} {quality} dataset in {cache}: pass --pgmorl to collect one")
-        print(f"collecting {n_trajectories} {env_id} {quality} trajectories ...", flush=True)
-        dataset = collect_d4morl(env_id, pgmorl / folder, n_trajectories, quality=quality)
-        save_dataset(dataset, cache_path(cache, env_id, n_trajectories, quality))
-    if dataset.n_trajectories > n_trajectories:
-        dataset = dataset.select_trajectories(np.arange(n_trajectories))
-    return dataset
-
-
 # --- the table ------------------------------------------------------------------------------------------------
 
 
@@ -424,26 +357,6 @@ def load_results(out: Path, specs: Iterable[CellSpec]) -> dict[tuple[str, str, s
                 result = ParetoFrontResult.from_json(spec.result_path(out, variant))
                 table.setdefault((spec.dataset, spec.method, variant), []).append(result)
     return table
-
-
-def front_metrics(result: ParetoFrontResult) -> dict[str, Any]:
-    """A front's Hv, Sp, EU, EUM and per-preference mean returns (rounded), as a cell records them."""
-    return {
-        "hypervolume": result.hypervolume,
-        "sparsity": result.sparsity,
-        "expected_utility": result.expected_utility,
-        "expected_utility_max": result.expected_utility_max,
-        "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
-    }
-
-
-def format_value(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
-    """Mean (and standard deviation over seeds, when there are several) in ``unit``."""
-    if not values:
-        return "-"
-    scaled = np.asarray(values) / unit
-    text = f"{scaled.mean():.{digits}g}"
-    return text + (f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else "")
 
 
 def columns(methods: Sequence[str], labels: dict[str, str], adapt_methods: Iterable[str]) -> list[tuple[str, str, str]]:

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import onnxruntime
 import torch as th
-from d4morl_benchmark import code_version, machine_info
+from core import code_version, machine_info
 
 from sb3_prmorl import PRMORL, load_dataset
 from sb3_prmorl._io import write_text_atomic

@@ -43,7 +43,8 @@ import ray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from d4morl_benchmark import METHODS, CellSpec, code_version, run_cell, run_cells  # noqa: E402
+from core import code_version  # noqa: E402
+from d4morl_benchmark import METHODS, CellSpec, run_cell, run_cells  # noqa: E402
 
 from sb3_prmorl import load_dataset  # noqa: E402
 from sb3_prmorl._io import write_text_atomic  # noqa: E402

@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
-from d4morl_benchmark import code_version, d4morl_model_kwargs, machine_info
+from core import code_version, machine_info
+from d4morl_benchmark import d4morl_model_kwargs
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic

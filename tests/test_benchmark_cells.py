@@ -21,7 +21,9 @@ BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
 @pytest.fixture(scope="module")
 def bench():
-    """The ``benchmarks/d4morl_benchmark.py`` module."""
+    """The ``benchmarks/d4morl_benchmark.py`` module (its siblings, such as ``core``, import as a script's do)."""
+    if str(BENCHMARKS) not in sys.path:
+        sys.path.insert(0, str(BENCHMARKS))
     spec = importlib.util.spec_from_file_location("d4morl_benchmark", BENCHMARKS / "d4morl_benchmark.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules["d4morl_benchmark"] = module

@@ -1,0 +1,404 @@
+"""
+The benchmark core: what the experiments in ``benchmarks/`` share, so that each experiment is a thin definition.
+
+- :func:`provenance` stamps a result with its command, commit, clean or dirty tree, machine, load and UTC time;
+  :func:`require_clean_tree` refuses to measure an uncommitted library.
+- :class:`CellStore` keeps one JSON file per cell, written atomically (resumable: a cell is read back and
+  continued), or exclusively (:meth:`CellStore.create`, for writers that may race).
+- :data:`METHODS` is the method registry: PRMORL's regularisers and their variants, and the baselines.
+- :data:`DATASETS` is the dataset registry: the regenerated D4MORL-style sets, their preference-gap variants
+  (:func:`sb3_prmorl.data.preference_gap_variant`) and the MOSB-style single-preference sets
+  (:func:`sb3_prmorl.data.mosb.collect_mosb_datasets`), each with its env, Hv unit and the paper's values.
+- :func:`add_thread_option` is the one ``--threads`` option, and :class:`Timer` the one timer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from sb3_prmorl import PRMORL, paper_settings
+from sb3_prmorl._io import write_text_atomic, write_text_exclusive
+from sb3_prmorl.baselines import BCP, MOCQL, MORvS
+from sb3_prmorl.data import MODataset, collect_d4morl, load_d4rl, load_dataset, preference_gap_variant, save_dataset
+from sb3_prmorl.data.preference_gaps import PREFERENCE_GAP_VARIANTS
+from sb3_prmorl.evaluation import ParetoFrontResult
+from sb3_prmorl.paper import MOSB_BC_SCALE
+from sb3_prmorl.version import __version__
+
+# --- provenance -----------------------------------------------------------------------------------------------
+
+
+def code_version() -> dict[str, Any]:
+    """The git commit of the library run and whether ``sb3_prmorl/`` had uncommitted changes (others share it)."""
+
+    def git(*command: str) -> str:
+        try:
+            return subprocess.run(["git", *command], capture_output=True, text=True, timeout=30).stdout.strip()
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    return {"commit": git("rev-parse", "HEAD"), "library_changes": git("status", "--porcelain", "sb3_prmorl")}
+
+
+def machine_info() -> dict[str, Any]:
+    """The machine a result was measured on."""
+    return {
+        "node": platform.node(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "pid": os.getpid(),
+        "torch_threads": th.get_num_threads(),
+        "python": platform.python_version(),
+        "torch": th.__version__,
+        "sb3_prmorl": __version__,
+    }
+
+
+def provenance() -> dict[str, Any]:
+    """Where a result comes from: the command, the code (commit, dirty files), the machine, its load, the time."""
+    return {
+        "command": shlex.join(["python", *sys.argv]),
+        "code": code_version(),
+        "machine": machine_info(),
+        "load_average": os.getloadavg()[0],
+        "started_utc": utc_now(),
+    }
+
+
+def utc_now() -> str:
+    """The time in UTC, as every result writes it."""
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+
+
+def require_clean_tree(allow_dirty: bool) -> None:
+    """Stop unless ``sb3_prmorl/`` is committed (a result of an uncommitted tree cannot be reproduced)."""
+    if code_version()["library_changes"] and not allow_dirty:
+        raise SystemExit("sb3_prmorl/ has uncommitted changes: commit them (or pass --allow-dirty)")
+
+
+# --- cells ----------------------------------------------------------------------------------------------------
+
+
+class CellStore:
+    """
+    One JSON file per cell, ``<folder>/<name>.json``.
+
+    :param folder: where the cell files live
+    """
+
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
+        self.folder = Path(folder)
+
+    def path(self, name: str) -> Path:
+        """The file of a cell."""
+        return self.folder / f"{name}.json"
+
+    def load(self, name: str) -> dict[str, Any] | None:
+        """A cell, or ``None`` when it has no file yet."""
+        path = self.path(name)
+        return json.loads(path.read_text()) if path.is_file() else None
+
+    def save(self, name: str, cell: dict[str, Any]) -> None:
+        """Write a cell atomically (a reader sees the old file or the new one, never half of one)."""
+        write_text_atomic(self.path(name), json.dumps(cell, indent=1))
+
+    def create(self, name: str, cell: dict[str, Any]) -> bool:
+        """Write a cell unless it exists; ``False`` when another writer stored it first (its file is kept)."""
+        return write_text_exclusive(self.path(name), json.dumps(cell, indent=1))
+
+    def cells(self) -> list[dict[str, Any]]:
+        """Every stored cell, by file name."""
+        return [json.loads(path.read_text()) for path in sorted(self.folder.glob("*.json"))]
+
+
+# --- methods --------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Method:
+    """
+    A method of the benchmarks: a model class and policy, with the constructor arguments that make the variant.
+
+    :param label: its name in tables and plots
+    :param model_class: :class:`~sb3_prmorl.PRMORL` or a baseline class
+    :param policy: the policy alias
+    :param kwargs: constructor arguments beyond the library's defaults and the data's
+        (:meth:`BenchmarkData.model_kwargs`)
+    :param paper: train with the paper's settings for this regulariser and data
+        (:func:`sb3_prmorl.paper_settings`)
+    :param base: the method's column in the paper's tables
+    """
+
+    label: str
+    model_class: type
+    policy: str
+    base: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    paper: bool = False
+
+    @property
+    def is_prmorl(self) -> bool:
+        """Whether it is PRMORL (fixed and adapted w_bc fronts) rather than a baseline (one front)."""
+        return self.model_class is PRMORL
+
+
+def _prmorl(label: str, policy: str, base: str, **kwargs: Any) -> Method:
+    return Method(label, PRMORL, policy, base, kwargs)
+
+
+#: Method name -> :class:`Method`. Variants are the base method's name with a suffix.
+METHODS: dict[str, Method] = {
+    "mse": _prmorl("PRMORL MSE", "MSEPolicy", "mse"),
+    "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
+    # policy_delay 2 was MSE's default when these three were measured.
+    "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),
+    "mse-eta10": _prmorl("PRMORL MSE, eta 10, policy_delay 2", "MSEPolicy", "mse", bc_scale=10.0, policy_delay=2),
+    "mse-bf16": _prmorl("PRMORL MSE, bf16, policy_delay 2", "MSEPolicy", "mse", use_bf16=True, policy_delay=2),
+    "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
+    "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
+    "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
+    "diffusion-paper": Method("PRMORL Diffusion, paper settings", PRMORL, "DiffusionPolicy", "diffusion", paper=True),
+    "diffusion-theta0": _prmorl("PRMORL Diffusion, theta 0", "DiffusionPolicy", "diffusion", theta=0.0),
+    "diffusion-theta0-delay1": _prmorl(
+        "PRMORL Diffusion, theta 0, policy_delay 1", "DiffusionPolicy", "diffusion", theta=0.0, policy_delay=1
+    ),
+    "diffusion-theta0-lr1e-3": _prmorl(
+        "PRMORL Diffusion, theta 0, learning rate 1e-3", "DiffusionPolicy", "diffusion", theta=0.0, learning_rate=1e-3
+    ),
+    "diffusion-theta0-delay1-lr1e-3": _prmorl(
+        "PRMORL Diffusion, theta 0, policy_delay 1, learning rate 1e-3",
+        "DiffusionPolicy",
+        "diffusion",
+        theta=0.0,
+        policy_delay=1,
+        learning_rate=1e-3,
+    ),
+    "diffusion-theta0-fp32": _prmorl(
+        "PRMORL Diffusion, theta 0, float32", "DiffusionPolicy", "diffusion", theta=0.0, use_bf16=False
+    ),
+    "bcp": Method("BC(P)", BCP, "MlpPolicy", "bcp"),
+    "morvs": Method("MORvS(P)", MORvS, "MlpPolicy", "morvs"),
+    "mocql": Method("MO-CQL", MOCQL, "MlpPolicy", "mocql"),
+}
+
+
+# --- datasets -------------------------------------------------------------------------------------------------
+
+#: The paper's Table 1 (D4MORL, Hv in 1e6 for HalfCheetah and 1e4 for Swimmer) and Table 2 (MOSB, Hv in 1e7): the
+#: data's own front ("B", "D" in Table 2) and each method's.
+PAPER_HV: dict[str, dict[str, float]] = {
+    "halfcheetah-amateur": {"B": 5.68, "bcp": 5.42, "mocql": 5.59, "morvs": 5.74, "diffusion": 5.72, "cvae": 5.74,
+                            "mse": 5.75},
+    "halfcheetah-expert": {"B": 5.79, "bcp": 5.60, "mocql": 5.65, "morvs": 5.75, "diffusion": 5.76, "cvae": 5.75,
+                           "mse": 5.76},
+    "swimmer-amateur": {"B": 2.11, "bcp": 2.79, "mocql": 2.94, "morvs": 2.79, "diffusion": 3.11, "cvae": 3.14,
+                        "mse": 3.02},
+    "swimmer-expert": {"B": 3.25, "bcp": 3.18, "mocql": 2.26, "morvs": 3.22, "diffusion": 3.19, "cvae": 3.14,
+                       "mse": 3.15},
+    "mosb-halfcheetah-medium": {"B": 1.32, "bcp": 1.17, "morvs": 1.17, "mocql": 1.19, "diffusion": 3.56,
+                                "cvae": 3.18, "mse": 3.39},
+    "mosb-halfcheetah-medium-replay": {"B": 1.21, "bcp": 1.56, "morvs": 1.71, "mocql": 1.59, "diffusion": 3.25,
+                                       "cvae": 3.08, "mse": 2.93},
+    "mosb-halfcheetah-medium-expert": {"B": 2.70, "bcp": 1.09, "morvs": 2.83, "mocql": 2.88, "diffusion": 3.39,
+                                       "cvae": 2.00, "mse": 3.83},
+    "mosb-hopper-medium": {"B": 1.19, "bcp": 0.43, "morvs": 0.52, "mocql": 1.28, "diffusion": 1.37, "cvae": 1.42,
+                           "mse": 1.25},
+    "mosb-hopper-medium-replay": {"B": 1.22, "bcp": 0.64, "morvs": 0.53, "mocql": 1.37, "diffusion": 1.46,
+                                  "cvae": 1.06, "mse": 1.27},
+    "mosb-hopper-medium-expert": {"B": 1.48, "bcp": 0.93, "morvs": 1.54, "mocql": 1.54, "diffusion": 1.56,
+                                  "cvae": 1.52, "mse": 1.48},
+    "mosb-walker2d-medium": {"B": 0.95, "bcp": 0.64, "morvs": 0.97, "mocql": 0.80, "diffusion": 1.27, "cvae": 1.66,
+                             "mse": 1.17},
+    "mosb-walker2d-medium-replay": {"B": 1.02, "bcp": 0.42, "morvs": 0.96, "mocql": 0.37, "diffusion": 1.46,
+                                    "cvae": 0.95, "mse": 1.17},
+    "mosb-walker2d-medium-expert": {"B": 1.15, "bcp": 1.02, "morvs": 1.29, "mocql": 1.08, "diffusion": 1.46,
+                                    "cvae": 0.93, "mse": 1.34},
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class BenchmarkData:
+    """
+    A benchmark dataset: how to load it, the env its policies are evaluated in, and how its Hv is reported.
+
+    :param name: e.g. ``"halfcheetah-amateur"``, ``"halfcheetah-amateur-gapped"``, ``"mosb-halfcheetah-medium"``
+    :param env_id: the env of the data and of the evaluation
+    :param hv_unit: the unit of the paper's Hv for it
+    :param paper_data: its kind for :func:`sb3_prmorl.paper_settings` (``"d4morl-amateur"``, ``"mosb:<env>"``)
+    :param source: D4MORL: the PGMORL policy folder and the quality; MOSB: the kind (``"medium"``, ...)
+    :param gap_variant: the preference-gap variant applied to the base set, if any
+    """
+
+    name: str
+    env_id: str
+    hv_unit: float
+    paper_data: str
+    source: tuple[str, ...]
+    gap_variant: str | None = None
+
+    @property
+    def base(self) -> str:
+        """The dataset it is made from (itself without a gap variant)."""
+        return self.name.removesuffix(f"-{self.gap_variant}") if self.gap_variant else self.name
+
+    @property
+    def is_mosb(self) -> bool:
+        """Single-preference (MOSB-style) data."""
+        return self.paper_data.startswith("mosb:")
+
+    @property
+    def paper_hv(self) -> dict[str, float]:
+        """The paper's Hv of the base set (data front under ``"B"``), in :attr:`hv_unit`; empty if none."""
+        return PAPER_HV.get(self.base, {})
+
+    def model_kwargs(self, method: Method) -> dict[str, Any]:
+        """
+        The method's constructor arguments on this data: the paper's settings for a ``paper`` variant, otherwise
+        the library's defaults, which on single-preference data train at every preference (theta 1, the only
+        way to leave the data's one preference) with the paper's eta; then the variant's own arguments.
+        """
+        if not method.is_prmorl:
+            return dict(method.kwargs)
+        if method.paper:
+            kwargs = paper_settings(method.policy, self.paper_data)
+        elif self.is_mosb:
+            kwargs = {"theta": 1.0, "bc_scale": MOSB_BC_SCALE[self.env_id]}
+        else:
+            kwargs = {}
+        return {**kwargs, **method.kwargs}
+
+    def load(self, cache: Path, pgmorl: Path | None = None, n_trajectories: int = 1000) -> MODataset:
+        """
+        Read the data from ``cache``: D4MORL sets collect ``n_trajectories`` with the PGMORL policies in
+        ``pgmorl`` when none is cached; MOSB files come from ``benchmarks/make_mosb_datasets.py``.
+        """
+        if self.is_mosb:
+            path = cache / f"{self.env_id}_{self.source[0]}.hdf5"
+            if not path.is_file():
+                raise SystemExit(
+                    f"no {path}: make it with `python benchmarks/make_mosb_datasets.py --env {self.env_id} "
+                    f"--kinds {self.source[0]} --out {cache}` (see that script for D4RL's budgets)"
+                )
+            dataset = load_d4rl(path)
+        else:
+            dataset = load_d4morl_dataset(self.env_id, *self.source, n_trajectories, pgmorl, cache)
+        return preference_gap_variant(dataset, self.gap_variant) if self.gap_variant else dataset
+
+
+def _registry() -> dict[str, BenchmarkData]:
+    datasets: dict[str, BenchmarkData] = {}
+    for task, env_id, unit in (("halfcheetah", "MO-HalfCheetah-v2", 1e6), ("swimmer", "MO-Swimmer-v2", 1e4)):
+        for quality in ("amateur", "expert"):
+            name, source = f"{task}-{quality}", (f"{env_id.removeprefix('MO-')}", quality)
+            datasets[name] = BenchmarkData(name, env_id, unit, f"d4morl-{quality}", source)
+            for variant in PREFERENCE_GAP_VARIANTS:
+                gapped = f"{name}-{variant}"
+                datasets[gapped] = BenchmarkData(gapped, env_id, unit, f"d4morl-{quality}", source, variant)
+    for env_id in MOSB_BC_SCALE:
+        task = env_id.removeprefix("MOSB-").removesuffix("-v5").lower()
+        for kind in ("medium", "medium-replay", "medium-expert"):
+            name = f"mosb-{task}-{kind}"
+            datasets[name] = BenchmarkData(name, env_id, 1e7, f"mosb:{env_id}", (kind,))
+    return datasets
+
+
+#: Dataset name -> :class:`BenchmarkData`.
+DATASETS: dict[str, BenchmarkData] = _registry()
+
+
+def cache_path(cache: Path, env_id: str, n_trajectories: int, quality: str) -> Path:
+    """The file name a D4MORL-style collection is cached under."""
+    return cache / f"{env_id}_{n_trajectories}_{quality}_uniform.h5"
+
+
+def load_d4morl_dataset(
+    env_id: str, folder: str, quality: str, n_trajectories: int, pgmorl: Path | None, cache: Path
+) -> MODataset:
+    """
+    The first ``n_trajectories`` trajectories of the smallest cached collection that holds that many; without
+    one, collect ``n_trajectories`` with the PGMORL policies (seed 0) and cache them.
+    """
+    cached = []
+    for path in cache.glob(f"{env_id}_*_{quality}_uniform.h5"):
+        size = path.name[len(env_id) + 1 :].split("_", 1)[0]
+        if size.isdigit() and int(size) >= n_trajectories:
+            cached.append((int(size), path))
+    if cached:
+        dataset = load_dataset(min(cached)[1])
+    else:
+        if pgmorl is None:
+            raise SystemExit(f"no cached {env_id} {quality} dataset in {cache}: pass --pgmorl to collect one")
+        print(f"collecting {n_trajectories} {env_id} {quality} trajectories ...", flush=True)
+        dataset = collect_d4morl(env_id, pgmorl / folder, n_trajectories, quality=quality)
+        save_dataset(dataset, cache_path(cache, env_id, n_trajectories, quality))
+    if dataset.n_trajectories > n_trajectories:
+        dataset = dataset.select_trajectories(np.arange(n_trajectories))
+    return dataset
+
+
+# --- results ----------------------------------------------------------------------------------------------
+
+
+def front_metrics(result: ParetoFrontResult) -> dict[str, Any]:
+    """A front's Hv, Sp, EU, EUM and per-preference mean returns (rounded), as a cell records them."""
+    return {
+        "hypervolume": result.hypervolume,
+        "sparsity": result.sparsity,
+        "expected_utility": result.expected_utility,
+        "expected_utility_max": result.expected_utility_max,
+        "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
+    }
+
+
+def format_value(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
+    """Mean (and standard deviation over seeds, when there are several) in ``unit``."""
+    if not values:
+        return "-"
+    scaled = np.asarray(values) / unit
+    text = f"{scaled.mean():.{digits}g}"
+    return text + (f" ± {scaled.std(ddof=1):.2g}" if len(scaled) > 1 else "")
+
+
+# --- threads and time -----------------------------------------------------------------------------------------
+
+
+def add_thread_option(parser: argparse.ArgumentParser, default: int = 1) -> None:
+    """The one ``--threads`` option: torch threads of the process (1 lets two experiments share two cores)."""
+    parser.add_argument("--threads", type=int, default=default, help=f"torch threads (default {default})")
+
+
+class Timer:
+    """
+    Wall-clock seconds, summed over every ``with timer:`` block.
+
+    >>> timer = Timer()
+    >>> with timer:
+    ...     pass
+    >>> timer.seconds >= 0
+    True
+    """
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._started = 0.0
+
+    def __enter__(self) -> Timer:
+        self._started = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.seconds += time.perf_counter() - self._started

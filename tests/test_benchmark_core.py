@@ -1,0 +1,62 @@
+"""The benchmark core: its cell store, its registries' settings per data, its provenance and its timer."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+if str(BENCHMARKS) not in sys.path:
+    sys.path.insert(0, str(BENCHMARKS))
+
+import core  # noqa: E402
+
+from sb3_prmorl import PAPER_SETTINGS  # noqa: E402
+
+
+def test_cell_store_round_trips_and_never_replaces_on_create(tmp_path):
+    store = core.CellStore(tmp_path / "cells")
+    assert store.load("a") is None
+    store.save("a", {"step": 1})
+    store.save("a", {"step": 2})
+    assert store.load("a") == {"step": 2}
+    assert store.create("b", {"first": True})
+    assert not store.create("b", {"first": False})
+    assert store.load("b") == {"first": True}
+    assert store.cells() == [{"step": 2}, {"first": True}]
+    assert not list((tmp_path / "cells").glob("*.tmp*"))
+
+
+def test_mosb_data_train_prmorl_at_every_preference_with_the_papers_eta():
+    data = core.DATASETS["mosb-halfcheetah-medium"]
+    assert data.env_id == "MOSB-HalfCheetah-v5" and data.hv_unit == 1e7 and data.paper_hv["B"] == 1.32
+    assert data.model_kwargs(core.METHODS["mse"]) == {"theta": 1.0, "bc_scale": 0.01}
+    assert data.model_kwargs(core.METHODS["mse-delay2"]) == {"theta": 1.0, "bc_scale": 0.01, "policy_delay": 2}
+    assert data.model_kwargs(core.METHODS["bcp"]) == {}
+
+
+def test_d4morl_data_use_the_library_defaults_or_the_papers_settings():
+    gapped = core.DATASETS["halfcheetah-amateur-gapped"]
+    assert (gapped.base, gapped.gap_variant, gapped.paper_hv["B"]) == ("halfcheetah-amateur", "gapped", 5.68)
+    assert gapped.model_kwargs(core.METHODS["mse"]) == {}
+    paper = gapped.model_kwargs(core.METHODS["diffusion-paper"])
+    assert paper == {**PAPER_SETTINGS, "theta": 1.0, "bc_scale": 100.0}
+    assert core.DATASETS["swimmer-expert"].model_kwargs(core.METHODS["cvae-paper"])["theta"] == 0.0
+
+
+def test_a_missing_mosb_file_names_the_command_that_makes_it(tmp_path):
+    with pytest.raises(SystemExit, match="make_mosb_datasets.py --env MOSB-Hopper-v5 --kinds medium-replay"):
+        core.DATASETS["mosb-hopper-medium-replay"].load(tmp_path)
+
+
+def test_provenance_and_timer():
+    stamp = core.provenance()
+    assert set(stamp) == {"command", "code", "machine", "load_average", "started_utc"}
+    assert {"commit", "library_changes"} <= set(stamp["code"]) and stamp["started_utc"].endswith("Z")
+    timer = core.Timer()
+    for _ in range(2):
+        with timer:
+            sum(range(1000))
+    assert timer.seconds > 0
