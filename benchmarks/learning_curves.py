@@ -269,7 +269,9 @@ def gap_utility_lines(name: str, cells: list[dict[str, Any]], metadata: dict[str
         utility, gap = (preferences * returns).sum(axis=1), in_preference_gaps(preferences, metadata)
         label = f"{METHODS[cell['method']].label} ({variant}, step {point['step']})"
         for where, mask in (("inside", gap), ("outside", ~gap)):
-            rows.setdefault(label, {}).setdefault(where, []).append(float(utility[mask].mean()))
+            seeds = rows.setdefault(label, {}).setdefault(where, [])
+            if mask.any():  # a screening grid may have no preference inside a gap
+                seeds.append(float(utility[mask].mean()))
     lines = [
         "### EU inside and outside the preference gaps",
         "",
