@@ -24,7 +24,9 @@ class BCWeightTable:
     Adapted behaviour-cloning weights at a set of preferences, with a lookup for any preference.
 
     For 2 objectives the lookup interpolates linearly along the simplex edge (in ``w_0``) and holds the end
-    values beyond the adapted range; otherwise it takes the nearest adapted preference (Euclidean).
+    values beyond the adapted range. For 3 objectives, when the adapted preferences are a whole simplex lattice
+    (:func:`~sb3_prmorl.preferences.simplex_lattice`, as adaptation uses), it interpolates barycentrically within
+    the lattice triangle that holds the preference. Otherwise it takes the nearest adapted preference (Euclidean).
 
     :param preferences: the adapted preferences, shape ``(n, n_objectives)``
     :param weights: the ``w_bc`` of each, shape ``(n,)``, within ``[0, 1]``
@@ -51,6 +53,7 @@ class BCWeightTable:
             # np.interp wants increasing, distinct abscissae: average the weights of repeated preferences.
             self._edge_x, inverse = np.unique(self.preferences[:, 0], return_inverse=True)
             self._edge_y = np.bincount(inverse, weights=self.weights) / np.bincount(inverse)
+        self._lattice = _lattice_weights(self.preferences, self.weights) if self.n_objectives == 3 else None
 
     @property
     def n_objectives(self) -> int:
@@ -70,6 +73,8 @@ class BCWeightTable:
         prefs = check_preferences(preferences, self.n_objectives)
         if self.n_objectives == 2:
             return np.interp(prefs[:, 0], self._edge_x, self._edge_y)
+        if self._lattice is not None:
+            return _triangle_interpolation(prefs, *self._lattice)
         distances = ((prefs[:, None, :] - self.preferences[None, :, :]) ** 2).sum(axis=2)
         return self.weights[np.argmin(distances, axis=1)]
 
@@ -95,6 +100,49 @@ class BCWeightTable:
             f"BCWeightTable(n_preferences={len(self)}, n_objectives={self.n_objectives}, method={method!r}, "
             f"weights in [{self.weights.min():.3g}, {self.weights.max():.3g}])"
         )
+
+
+def _lattice_weights(preferences: np.ndarray, weights: np.ndarray) -> tuple[int, dict[tuple[int, ...], float]] | None:
+    """
+    ``(divisions, {lattice point: weight})`` when the preferences are every point of one simplex lattice (repeated
+    points averaged), else ``None``.
+    """
+    smallest = preferences[preferences > 1e-9].min()
+    divisions = int(round(1.0 / smallest))
+    points = preferences * divisions
+    integer = np.round(points).astype(np.int64)
+    if divisions < 1 or not np.allclose(points, integer, atol=1e-6):
+        return None
+    table: dict[tuple[int, ...], list[float]] = {}
+    for point, weight in zip(map(tuple, integer), weights, strict=True):
+        table.setdefault(point, []).append(float(weight))
+    if len(table) != (divisions + 1) * (divisions + 2) // 2:
+        return None
+    return divisions, {point: float(np.mean(values)) for point, values in table.items()}
+
+
+def _triangle_interpolation(preferences: np.ndarray, divisions: int, table: dict[tuple[int, ...], float]) -> np.ndarray:
+    """
+    Barycentric interpolation of 3-objective lattice weights: with ``u = d w``, ``i = floor(u)`` and
+    ``r = u - i``, the fractions sum to 1 or 2. Sum 1: the upward triangle ``i + e_j`` with weights ``r_j``;
+    sum 2: the downward triangle ``i + 1 - e_j`` with weights ``1 - r_j``; sum 0: the lattice point ``i``.
+    """
+    scaled = preferences * divisions
+    floor = np.floor(scaled + 1e-9).astype(np.int64)
+    fraction = np.clip(scaled - floor, 0.0, 1.0)
+    result = np.empty(len(preferences))
+    for row, (base, frac) in enumerate(zip(floor, fraction, strict=True)):
+        excess = divisions - int(base.sum())
+        if excess == 0:
+            result[row] = table[tuple(base)]
+            continue
+        upward = excess == 1
+        value = 0.0
+        for j in range(3):
+            vertex = base + (np.eye(3, dtype=np.int64)[j] if upward else 1 - np.eye(3, dtype=np.int64)[j])
+            value += (frac[j] if upward else 1.0 - frac[j]) * table[tuple(vertex)]
+        result[row] = value
+    return result
 
 
 def default_bc_weight(model: Any) -> float:
