@@ -311,7 +311,7 @@ class BatchedMOEnv:
         qpos, qvel = final[:, self._qpos], final[:, self._qvel]
         # The same arithmetic as the v5 envs' x_velocity, so the objectives match bit for bit.
         x_velocity = (qpos[:, 0] - initial[:, self._qpos][:, 0]) / base.dt
-        rewards = base.batch_objectives(x_velocity, qpos, actions)
+        rewards = base.batch_objectives(x_velocity, qpos, actions, qvel=qvel)
         terminated = base.batch_terminated(qpos, qvel)
         observations = base.batch_observations(qpos, qvel).astype(np.float32)
         self._steps[indices] += 1

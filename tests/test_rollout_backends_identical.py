@@ -22,6 +22,7 @@ def _linear_policy(obs_dim: int, act_dim: int):
         ("MOSB-HalfCheetah-v5", 17, 6),
         ("MOSB-Hopper-v5", 11, 3),
         ("MOSB-Walker2d-v5", 17, 6),
+        ("MO-Hopper-3obj-v5", 11, 3),
     ],
 )
 def test_backends_identical(env_id: str, obs_dim: int, act_dim: int) -> None:

@@ -7,6 +7,7 @@ Importing this package registers the ids of :data:`MO_ENV_SPECS` with Gymnasium.
 from sb3_prmorl.envs.mujoco_mo import (
     MOAntEnv,
     MOHalfCheetahEnv,
+    MOHopper3ObjEnv,
     MOHopperEnv,
     MOMujocoMixin,
     MOSBHalfCheetahEnv,
@@ -25,6 +26,7 @@ __all__ = [
     "MOAntEnv",
     "MOEnvSpec",
     "MOHalfCheetahEnv",
+    "MOHopper3ObjEnv",
     "MOHopperEnv",
     "MOMujocoMixin",
     "MOSBHalfCheetahEnv",

@@ -137,7 +137,12 @@ class MOMujocoMixin:
         return np.concatenate((qpos[:, self.obs_qpos_start :], velocity), axis=1)
 
     def batch_objectives(
-        self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
     ) -> np.ndarray:
         """
         The objective vector of each transition.
@@ -146,6 +151,7 @@ class MOMujocoMixin:
         :param qpos: positions after the step, shape ``(n, nq)``
         :param actions: the actions applied, shape ``(n, act_dim)`` (clipped here)
         :param y_velocity: sideways velocity (used by Ant), shape ``(n,)``
+        :param qvel: velocities after the step, shape ``(n, nv)`` (used where survival counts)
         :return: shape ``(n, n_objectives)``, float32
         """
         raise NotImplementedError
@@ -167,7 +173,11 @@ class MOMujocoMixin:
         observation, scalar_reward, _, truncated, info = super().step(action)  # type: ignore[misc]
         y_velocity = np.array([info["y_velocity"]]) if "y_velocity" in info else None
         rewards = self.batch_objectives(
-            np.array([info["x_velocity"]]), self.data.qpos[None], np.asarray(action)[None], y_velocity
+            np.array([info["x_velocity"]]),
+            self.data.qpos[None],
+            np.asarray(action)[None],
+            y_velocity,
+            self.data.qvel[None],
         )[0]
         terminated = bool(self.batch_terminated(self.data.qpos[None], self.data.qvel[None])[0])
         info["scalar_reward"] = float(scalar_reward)
@@ -228,7 +238,12 @@ class MOHalfCheetahEnv(MOMujocoMixin, HalfCheetahEnv):
         )
 
     def batch_objectives(
-        self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
     ) -> np.ndarray:
         actions = self.clip_actions(actions)
         run = np.minimum(x_velocity, 4.0) + 1.0
@@ -271,7 +286,12 @@ class MOSwimmerEnv(MOMujocoMixin, SwimmerEnv):
         )
 
     def batch_objectives(
-        self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
     ) -> np.ndarray:
         actions = self.clip_actions(actions)
         return np.stack((x_velocity, 0.3 - 0.15 * _energy(actions)), axis=1).astype(np.float32)
@@ -315,7 +335,12 @@ class MOHopperEnv(MOMujocoMixin, HopperEnv):
         self.max_angle = float(np.deg2rad(90.0))
 
     def batch_objectives(
-        self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
     ) -> np.ndarray:
         actions = self.clip_actions(actions)
         others = 1.0 - 2e-4 * _energy(actions)
@@ -367,7 +392,12 @@ class MOAntEnv(MOMujocoMixin, AntEnv):
         )
 
     def batch_objectives(
-        self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
     ) -> np.ndarray:
         if y_velocity is None:
             raise ValueError("MO-Ant-v2 objectives need y_velocity")
@@ -391,7 +421,12 @@ class _MOSBMixin(MOMujocoMixin):
         self._init_mo(kwargs, {}, solver_warmstart)
 
     def batch_objectives(
-        self, x_velocity: np.ndarray, qpos: np.ndarray, actions: np.ndarray, y_velocity: np.ndarray | None = None
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
     ) -> np.ndarray:
         return mosb_objectives(x_velocity, self.clip_actions(actions)).astype(np.float32)
 
@@ -419,16 +454,52 @@ class MOSBHopperEnv(_MOSBMixin, HopperEnv):
 
     obs_qvel_clip = 10.0
 
-    def batch_terminated(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        # v5's is_healthy, batched.
+    def batch_healthy(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """v5's ``is_healthy`` of each state, batched."""
         low, high = self._healthy_state_range
         state = np.concatenate((qpos, qvel), axis=1)[:, 2:]
         healthy_state = np.all((low < state) & (state < high), axis=1)
         z_low, z_high = self._healthy_z_range
         angle_low, angle_high = self._healthy_angle_range
         z, angle = qpos[:, 1], qpos[:, 2]
-        healthy = healthy_state & (z_low < z) & (z < z_high) & (angle_low < angle) & (angle < angle_high)
+        return healthy_state & (z_low < z) & (z < z_high) & (angle_low < angle) & (angle < angle_high)
+
+    def batch_terminated(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        healthy = self.batch_healthy(qpos, qvel)
         return ~healthy if self._terminate_when_unhealthy else np.zeros(len(qpos), dtype=bool)
+
+
+class MOHopper3ObjEnv(MOSBHopperEnv):
+    """
+    ``MO-Hopper-3obj-v5``: the unmodified ``Hopper-v5`` with mo-gymnasium's three objectives (``mo-hopper-v5``):
+    ``[vx + h, 10 * (z - z0) + h, -sum(a ** 2) + h]`` (run, jump, energy), with ``z - z0`` the torso height above
+    its initial value, ``h`` v5's survival reward (1 while healthy, else 0) and ``a`` the action clipped to
+    [-1, 1] (mo-gymnasium squares the unclipped action; the two agree on actions within the bounds). v5's
+    reset noise and termination, 1000 steps. D4MORL's Hopper-3obj (PGMORL's ``MO-Hopper-v3``) weighs the
+    objectives differently and runs on the v2 body; this env is the one that can be checked against a maintained
+    implementation (``benchmarks/check_envs_vs_mo_gymnasium.py``).
+
+    :param solver_warmstart: keep MuJoCo's solver warm start (see :mod:`sb3_prmorl.envs.mujoco_mo`)
+    :param kwargs: further ``Hopper-v5`` arguments
+    """
+
+    objective_names = ("run", "jump", "energy")
+
+    def batch_objectives(
+        self,
+        x_velocity: np.ndarray,
+        qpos: np.ndarray,
+        actions: np.ndarray,
+        y_velocity: np.ndarray | None = None,
+        qvel: np.ndarray | None = None,
+    ) -> np.ndarray:
+        if qvel is None:
+            raise ValueError("MO-Hopper-3obj-v5's objectives need qvel (the survival reward depends on it)")
+        survive = self.batch_healthy(qpos, qvel).astype(np.float64) * self._healthy_reward
+        run = x_velocity + survive
+        jump = 10.0 * (qpos[:, 1] - self.init_qpos[1]) + survive
+        energy = -_energy(self.clip_actions(actions)) + survive
+        return np.stack((run, jump, energy), axis=1).astype(np.float32)
 
 
 class MOSBWalker2dEnv(_MOSBMixin, Walker2dEnv):

@@ -28,7 +28,8 @@ class MOEnvSpec:
 _MODULE = "sb3_prmorl.envs.mujoco_mo"
 
 #: Every env id of the package. The ``MO-*-v2`` ids are the D4MORL (PGMORL) tasks rebuilt on the v5 bodies;
-#: the ``MOSB-*-v5`` ids are the unmodified v5 envs with the single-preference (MOSB-style) objectives.
+#: the ``MOSB-*-v5`` ids are the unmodified v5 envs with the single-preference (MOSB-style) objectives, and
+#: ``MO-Hopper-3obj-v5`` the v5 Hopper with mo-gymnasium's three objectives.
 #: (A distinct prefix, not ``MO-*-v5``: Gymnasium would take those for newer versions of the ``-v2`` ids.)
 MO_ENV_SPECS: dict[str, MOEnvSpec] = {
     "MO-HalfCheetah-v2": MOEnvSpec(f"{_MODULE}:MOHalfCheetahEnv", 500, "D4MORL HalfCheetah: run, energy"),
@@ -39,6 +40,7 @@ MO_ENV_SPECS: dict[str, MOEnvSpec] = {
     "MOSB-HalfCheetah-v5": MOEnvSpec(f"{_MODULE}:MOSBHalfCheetahEnv", 1000, "HalfCheetah-v5: run, energy"),
     "MOSB-Hopper-v5": MOEnvSpec(f"{_MODULE}:MOSBHopperEnv", 1000, "Hopper-v5: run, energy"),
     "MOSB-Walker2d-v5": MOEnvSpec(f"{_MODULE}:MOSBWalker2dEnv", 1000, "Walker2d-v5: run, energy"),
+    "MO-Hopper-3obj-v5": MOEnvSpec(f"{_MODULE}:MOHopper3ObjEnv", 1000, "Hopper-v5, mo-gymnasium's: run, jump, energy"),
 }
 
 
