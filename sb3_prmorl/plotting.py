@@ -94,7 +94,9 @@ def plot_pareto_front(
     if dataset_returns is not None and (np.ndim(dataset_returns) != 2 or np.shape(dataset_returns)[1] != n_objectives):
         raise ValueError(f"dataset_returns must have shape (n, {n_objectives}), got {np.shape(dataset_returns)}")
     names = objective_names or [f"objective {k + 1}" for k in range(n_objectives)]
-    figure, ax = _new_axes(ax, "3d" if n_objectives == 3 else None)
+    if n_objectives == 3:
+        return _plot_front_3d(returns, preferences, dataset_returns, path, ax, title, names)
+    figure, ax = _new_axes(ax)
     if dataset_returns is not None:
         data = np.asarray(dataset_returns, dtype=np.float64)
         ax.scatter(*data.T, s=4, c="0.7", alpha=0.5, linewidths=0, label="dataset trajectories")
@@ -104,9 +106,44 @@ def plot_pareto_front(
         figure.colorbar(points, ax=ax, label=f"preference for {names[0]}")
     ax.set_xlabel(names[0])
     ax.set_ylabel(names[1])
-    if n_objectives == 3:
-        ax.set_zlabel(names[2])
     return _finish(figure, ax, title, "best", path)
+
+
+def _plot_front_3d(
+    returns: np.ndarray,
+    preferences: np.ndarray | None,
+    dataset_returns: np.ndarray | None,
+    path: str | os.PathLike[str] | None,
+    ax: Any,
+    title: str | None,
+    names: list[str],
+) -> Any:
+    """
+    A 3-objective front: the 3-D scatter and, on a new figure, its three pairwise projections beside it (a 3-D
+    cloud alone is hard to read). Each point's colour is its preference read as RGB.
+    """
+    colours = "tab:blue" if preferences is None else np.clip(np.asarray(preferences, dtype=np.float64), 0.0, 1.0)
+    data = None if dataset_returns is None else np.asarray(dataset_returns, dtype=np.float64)
+    if ax is not None:
+        figure, panels = ax.figure, [(ax, (0, 1, 2))]
+    else:
+        figure = _figure_class()(figsize=(16.0, 4.0), layout="constrained")
+        panels = [(figure.add_subplot(1, 4, 1, projection="3d"), (0, 1, 2))]
+        panels += [(figure.add_subplot(1, 4, k + 2), pair) for k, pair in enumerate(((0, 1), (0, 2), (1, 2)))]
+    for panel, axes in panels:
+        if data is not None:
+            panel.scatter(*data[:, axes].T, s=4, c="0.7", alpha=0.5, linewidths=0, label="dataset trajectories")
+        panel.scatter(*returns[:, axes].T, s=14, c=colours, label="policy (colour: preference as RGB)")
+        panel.set_xlabel(names[axes[0]])
+        panel.set_ylabel(names[axes[1]])
+        if len(axes) == 3:
+            panel.set_zlabel(names[axes[2]])
+    if title:
+        figure.suptitle(title)
+    panels[0][0].legend(loc="best", fontsize="small")
+    if path is not None:
+        save_figure(figure, path)
+    return figure
 
 
 def plot_bc_weights(

@@ -67,3 +67,34 @@ def test_medium_training_stops_at_the_target_return(tmp_path):
     metadata = dataset.metadata["file_metadata"]
     assert metadata["train_timesteps"] == 150 and metadata["train_timesteps_cap"] == 400
     assert [row["timesteps"] for row in metadata["evaluations"]] == [150]
+
+
+def test_three_objective_hopper_data_train_adapt_and_evaluate(tmp_path):
+    from sb3_prmorl import PRMORL, evaluate_pareto_front
+    from sb3_prmorl.preferences import simplex_lattice
+    from tests._core_helpers import small_policy_kwargs
+
+    path = collect_mosb(
+        "MO-Hopper-3obj-v5", "medium-replay", tmp_path / "h.hdf5", train_timesteps=300, sac_kwargs=TINY_SAC
+    )
+    dataset = load_d4rl(path)
+    with h5py.File(path) as file:
+        stored = file["infos/objectives"][()]
+    # Three stored objectives are read as they are; the MOSB recomputation stays available.
+    assert dataset.n_objectives == 3 and dataset.env_id == "MO-Hopper-3obj-v5"
+    np.testing.assert_allclose(dataset.rewards, stored)
+    assert load_d4rl(path, objectives="mosb").n_objectives == 2
+    assert dataset.metadata["file_metadata"]["behaviour"].startswith("stable_baselines3.SAC")
+    assert dataset.metadata["file_metadata"]["train_timesteps"] == 300
+
+    model = PRMORL("MSEPolicy", dataset=dataset, batch_size=32, seed=0, policy_kwargs=small_policy_kwargs("MSEPolicy"))
+    model.learn(20)
+    lattice = simplex_lattice(3, 2)
+    model.adapt_weight(preference=lattice, n_iterations=1, n_trajectories=2, max_steps=15)
+    # Between the adapted lattice points w_bc is the barycentric mix of the triangle's corners.
+    corners = model.bc_weights_for(lattice[[0, 1, 3]])
+    inside = (lattice[0] + lattice[1] + lattice[3]) / 3
+    np.testing.assert_allclose(model.bc_weights_for(inside[None]), [corners.mean()])
+    result = evaluate_pareto_front(model, preferences=lattice, n_episodes=1, max_steps=15)
+    assert result.mean_returns.shape == (6, 3) and np.isfinite(result.hypervolume)
+    assert np.isfinite(result.sparsity) and np.isfinite(result.expected_utility)

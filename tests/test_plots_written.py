@@ -36,10 +36,20 @@ def test_pareto_front_png_over_dataset(tmp_path):
 def test_three_objective_front_png(tmp_path):
     path = tmp_path / "front3.png"
     result = front_result(3)
-    plot_pareto_front(
+    figure = plot_pareto_front(
         result.mean_returns, result.preferences, random_dataset(n_objectives=3).trajectory_returns(), path
     )
     assert path.read_bytes()[:8] == PNG_MAGIC
+    # The 3-D scatter and the three pairwise projections, each with the data behind the front.
+    scatter, *projections = figure.axes[:4]
+    assert scatter.name == "3d" and [ax.name for ax in projections] == ["rectilinear"] * 3
+    assert [(ax.get_xlabel(), ax.get_ylabel()) for ax in projections] == [
+        ("objective 1", "objective 2"),
+        ("objective 1", "objective 3"),
+        ("objective 2", "objective 3"),
+    ]
+    x, y = projections[2].collections[1].get_offsets().T
+    np.testing.assert_allclose(np.stack((x, y), axis=1), result.mean_returns[:, 1:])
 
 
 @needs_matplotlib

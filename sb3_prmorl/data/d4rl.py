@@ -1,4 +1,4 @@
-"""D4RL-style HDF5 files, turned into two-objective MOSB datasets.
+"""D4RL-style HDF5 files, turned into two-objective MOSB datasets (or read with their stored vector rewards).
 
 A D4RL MuJoCo file holds flat arrays ``observations``, ``actions``, ``rewards`` (scalar), ``terminals``,
 ``timeouts``, ``infos/qpos`` and ``infos/qvel`` (the simulator state *at* each observation) and sometimes
@@ -15,6 +15,11 @@ trajectory. The last step of a trajectory has no next state in a D4RL file; file
 :func:`save_d4rl` carry ``infos/next_qpos`` for every step and need no approximation, while for the others
 the last step falls back to ``qvel[0]`` of its own state, and the metadata count those steps.
 
+**Stored objectives.** Files written by :func:`sb3_prmorl.data.mosb.collect_mosb` also hold the env's own vector
+reward as ``infos/objectives``. A file whose stored objectives are not two (``MO-Hopper-3obj-v5``'s run, jump
+and energy) is read with them as its rewards, since the MOSB recomputation knows two objectives only;
+``objectives="stored"`` asks for them on any file that has them.
+
 Trajectories are cut after each step with ``terminals`` or ``timeouts`` set; a trailing unfinished piece is
 read as a timeout. Without ``next_observations`` the next observation is the following row; the final row
 of a timed-out trajectory then has none and is dropped (as ``d4rl.qlearning_dataset`` does), and a
@@ -26,7 +31,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import h5py
 import numpy as np
@@ -101,9 +106,11 @@ def load_d4rl(
     dt: float | None = None,
     speed_offset: float = 1.0,
     energy_offset: float = 5.0,
+    objectives: Literal["mosb", "stored"] | None = None,
 ) -> MODataset:
     """
-    Read a D4RL-style HDF5 file as a two-objective MOSB dataset (see the module docstring).
+    Read a D4RL-style HDF5 file as a two-objective MOSB dataset, or with its stored vector rewards (see the module
+    docstring).
 
     :param path: the file
     :param env_id: the Gymnasium id the data belong to (also the source of ``dt`` when not given); ``None``
@@ -111,6 +118,8 @@ def load_d4rl(
     :param dt: the environment step length; ``None`` infers it from the env id, else from the file name
     :param speed_offset: see :func:`mosb_objectives`
     :param energy_offset: see :func:`mosb_objectives`
+    :param objectives: ``"mosb"`` recomputes the two MOSB objectives, ``"stored"`` reads ``infos/objectives``;
+        ``None``: stored where the file stores other than two objectives, else recomputed
     :raises DatasetError: naming the file, the key and the problem
     """
     source = os.fspath(path)
@@ -120,7 +129,7 @@ def load_d4rl(
                 raise DatasetError(f"{source}: missing key '{key}' (a D4RL-style file holds {', '.join(D4RL_KEYS)})")
         arrays = {
             key: read_array(file, key, source)
-            for key in (*D4RL_KEYS, "next_observations", "infos/next_qpos")
+            for key in (*D4RL_KEYS, "next_observations", "infos/next_qpos", "infos/objectives")
             if key in file
         }
         attrs = {key: attr_text(value) for key, value in file.attrs.items()}
@@ -153,7 +162,19 @@ def load_d4rl(
         arrays["infos/qpos"], arrays["infos/qvel"], lengths, dt, arrays.get("infos/next_qpos")
     )
     actions = arrays["actions"]
-    rewards = mosb_objectives(velocity, actions.reshape(n, -1), speed_offset, energy_offset)
+    stored = arrays.get("infos/objectives")
+    if objectives is None:
+        objectives = "stored" if stored is not None and stored.reshape(n, -1).shape[1] != 2 else "mosb"
+    if objectives == "stored":
+        if stored is None:
+            raise DatasetError(f"{source}: objectives='stored' but the file has no 'infos/objectives'")
+        rewards = stored.reshape(n, -1).astype(np.float64)
+        objective_names = [f"infos/objectives[:, {i}] (stored)" for i in range(rewards.shape[1])]
+    elif objectives == "mosb":
+        rewards = mosb_objectives(velocity, actions.reshape(n, -1), speed_offset, energy_offset)
+        objective_names = [f"x_velocity + {speed_offset}", f"{energy_offset} - sum(action ** 2)"]
+    else:
+        raise ValueError(f"objectives must be 'mosb', 'stored' or None, got {objectives!r}")
     observations = arrays["observations"]
     keep = np.ones(n, dtype=bool)
     if "next_observations" in arrays:
@@ -174,7 +195,7 @@ def load_d4rl(
     metadata: dict[str, Any] = {
         "source_format": "d4rl",
         "source_file": Path(path).name,
-        "objectives": [f"x_velocity + {speed_offset}", f"{energy_offset} - sum(action ** 2)"],
+        "objectives": objective_names,
         "dt": dt,
         "x_velocity_from": "infos/next_qpos" if "infos/next_qpos" in arrays else "infos/qpos differences",
         "x_velocity_qvel_fallback_steps": approximated,
@@ -196,7 +217,7 @@ def load_d4rl(
         env_id=env_id,
         metadata=metadata,
     )
-    dataset.validate(source, n_objectives=2)
+    dataset.validate(source, n_objectives=rewards.shape[1])
     return dataset
 
 
