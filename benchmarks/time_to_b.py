@@ -8,7 +8,7 @@ adaptation and evaluation made only to decide whether to stop. Writes one JSON w
 into training, adaptation and evaluation), the checkpoints tried and their Hv, and the median; it is rewritten
 after each seed, and a rerun with the same settings skips the seeds already there.
 
-Models take the library's defaults (``d4morl_benchmark.d4morl_model_kwargs``) and the library's default precision
+Models take the library's defaults and its default precision
 (bfloat16 where the CPU runs it fast; ``--fp32`` or ``--bf16`` to choose). The Diffusion policy's
 adaptation runs 6 times the episodes of an evaluation (3 iterations x 10 trajectories against 5 episodes), so
 ``--adapt-candidates`` can adapt with fewer sampled actions than the front is evaluated with.
@@ -26,49 +26,46 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shlex
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch as th
-from core import code_version, machine_info
-from d4morl_benchmark import d4morl_model_kwargs
+from core import Timer, add_thread_option, provenance
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.precision import bf16_is_fast
 
-#: The benchmark's method name of each PRMORL policy.
-POLICY_METHODS = {"MSEPolicy": "mse", "CVAEPolicy": "cvae", "DiffusionPolicy": "diffusion"}
+POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
 
 
 def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace) -> dict:
     """One seed's run: the seconds until the adapted front's Hv reaches ``behaviour_hv`` (``None``: never)."""
     start = time.perf_counter()
-    kwargs = d4morl_model_kwargs(POLICY_METHODS[args.policy], "amateur", args.candidates)
+    kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
     model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
     tried = []
     while model.num_timesteps < args.max_steps:
-        begin = time.perf_counter()
-        model.learn(args.every, reset_num_timesteps=False)
-        trained = time.perf_counter()
-        model.bc_weights = None
-        if args.adapt_candidates is not None:
-            model.policy.n_action_candidates = args.adapt_candidates
-        model.adapt_weight(seed=seed + 1)
-        if args.adapt_candidates is not None:
-            model.policy.n_action_candidates = args.candidates
-        adapted = time.perf_counter()
-        front = evaluate_pareto_front(model, seed=seed)
+        training, adapting, evaluating = Timer(), Timer(), Timer()
+        with training:
+            model.learn(args.every, reset_num_timesteps=False)
+        with adapting:
+            model.bc_weights = None
+            if args.adapt_candidates is not None:
+                model.policy.n_action_candidates = args.adapt_candidates
+            model.adapt_weight(seed=seed + 1)
+            if args.adapt_candidates is not None:
+                model.policy.n_action_candidates = args.candidates
+        with evaluating:
+            front = evaluate_pareto_front(model, seed=seed)
         elapsed = time.perf_counter() - start
         tried.append({
             "step": model.num_timesteps, "hypervolume": front.hypervolume, "seconds": elapsed,
-            "train_seconds": trained - begin, "adapt_seconds": adapted - trained,
-            "evaluate_seconds": time.perf_counter() - adapted, "load_average": os.getloadavg()[0],
+            "train_seconds": training.seconds, "adapt_seconds": adapting.seconds,
+            "evaluate_seconds": evaluating.seconds, "load_average": os.getloadavg()[0],
         })  # fmt: skip
         print(f"  seed {seed} @ {model.num_timesteps}: Hv {front.hypervolume:.4g} at {elapsed:.0f} s", flush=True)
         if front.hypervolume >= behaviour_hv:
@@ -79,11 +76,11 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--dataset", required=True, help="a dataset file (e.g. from benchmarks/d4morl_datasets.py)")
-    parser.add_argument("--policy", default="MSEPolicy", choices=POLICY_METHODS)
+    parser.add_argument("--policy", default="MSEPolicy", choices=POLICIES)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--every", type=int, default=2500, help="gradient steps between two checks")
     parser.add_argument("--max-steps", type=int, default=20_000)
-    parser.add_argument("--threads", type=int, default=2)
+    add_thread_option(parser, default=2)
     precision = parser.add_mutually_exclusive_group()
     precision.add_argument("--fp32", dest="bf16", action="store_false", default=None, help="float32 throughout")
     precision.add_argument("--bf16", dest="bf16", action="store_true", help="bfloat16 autocast throughout")
@@ -116,7 +113,7 @@ def main() -> None:
     for seed in args.seeds:
         if not any(run["seed"] == seed for run in runs):
             run = time_to_b(dataset, seed, behaviour_hv, args)
-            runs.append({**run, "code": code_version(), "machine": machine_info(), "command": shlex.join(sys.argv)})
+            runs.append({**run, **provenance()})
         reached = [r["seconds_to_b"] for r in runs if r["seconds_to_b"] is not None]
         median = statistics.median(reached) if len(reached) == len(runs) == len(args.seeds) else None
         write_text_atomic(args.out, json.dumps({**settings, "runs": runs, "median_seconds_to_b": median}, indent=1))
