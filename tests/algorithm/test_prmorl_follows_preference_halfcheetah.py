@@ -1,13 +1,17 @@
 """Trained on the embedded data, MSE-PRMORL follows the preference on the real MO-HalfCheetah-v2."""
 
 import numpy as np
+import pytest
 
-from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
+from sb3_prmorl import PRMORL, evaluate_pareto_front
 from sb3_prmorl.metrics import hypervolume
 
+# Each test here trains more than about 1,000 gradient steps.
+pytestmark = pytest.mark.slow
 
-def test_running_objective_rises_with_its_weight_and_the_front_beats_any_single_preference():
-    dataset = load_dataset("embedded")
+
+def test_running_objective_rises_with_its_weight_and_the_front_beats_any_single_preference(embedded_dataset):
+    dataset = embedded_dataset
     # Networks of 2 x 256 instead of 3 x 400 keep this test near half a minute on one thread; the learning
     # dynamics are the library's defaults. Measured: seeds 0/1/2 give objective-1 returns rising over the five
     # preferences (229 -> 878) and a front Hv 1.2x that of the best single preference.

@@ -1,8 +1,12 @@
 """Trained briefly on the embedded data, Diffusion-PRMORL follows the preference on the real MO-HalfCheetah-v2."""
 
 import numpy as np
+import pytest
 
-from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
+from sb3_prmorl import PRMORL, evaluate_pareto_front
+
+# Each test here trains more than about 1,000 gradient steps.
+pytestmark = pytest.mark.slow
 
 PREFERENCES = np.stack([np.linspace(0.0, 1.0, 5), np.linspace(1.0, 0.0, 5)], axis=1)
 
@@ -13,13 +17,13 @@ def front(model: PRMORL):
     )
 
 
-def test_running_objective_rises_with_its_weight_and_training_beats_the_untrained_front():
+def test_running_objective_rises_with_its_weight_and_training_beats_the_untrained_front(embedded_dataset):
     # Networks of 2 x 256 instead of the paper's sizes, and 10 candidates instead of 50, keep this test near half a
     # minute on one thread; the learning dynamics are the library's defaults (learning rate 1e-3, an actor update
     # at every critic step).
     model = PRMORL(
         "DiffusionPolicy",
-        dataset=load_dataset("embedded"),
+        dataset=embedded_dataset,
         seed=0,
         device="cpu",
         n_action_candidates=10,

@@ -11,7 +11,7 @@ import torch as th
 from sb3_prmorl import PRMORL
 from sb3_prmorl.cli import main
 from sb3_prmorl.policies import MSEActor, PRMORLPolicy
-from tests._core_helpers import small_model_file, small_policy_kwargs, tradeoff_dataset
+from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
 
 N_ROWS = 1000
 
@@ -102,9 +102,8 @@ def test_refusals_name_the_problem(monkeypatch, tmp_path):
     assert not (tmp_path / "mse.onnx").exists()
 
 
-def test_cli_export(tmp_path, capsys):
-    model_file = small_model_file(tmp_path / "model.zip")
-    assert main(["export", str(model_file), "--output", str(tmp_path / "out" / "policy.onnx")]) == 0
+def test_cli_export(small_model_path, tmp_path, capsys):
+    assert main(["export", str(small_model_path), "--output", str(tmp_path / "out" / "policy.onnx")]) == 0
     assert (
         "inputs observation (batch, 2), preference (batch, 2), bc_weight (batch), output action"
         in capsys.readouterr().out

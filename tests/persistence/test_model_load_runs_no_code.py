@@ -11,7 +11,7 @@ import torch as th
 
 from sb3_prmorl import PRMORL, MSEPolicy
 from sb3_prmorl.data.safe_pickle import load_policy
-from tests._core_helpers import small_model_file, small_policy_kwargs, tradeoff_dataset
+from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
 from tests._hostile_files import (
     PLANTED_ENV_ID,
     PLANTED_MODULE,
@@ -30,16 +30,13 @@ class ScriptPolicy(MSEPolicy):
     """A policy class defined outside the package (as in a user's script): not on the allow-list."""
 
 
-@pytest.fixture(scope="module")
-def model_file(tmp_path_factory):
-    return small_model_file(tmp_path_factory.mktemp("model") / "model.zip")
-
-
 @pytest.mark.parametrize("attribute", ["policy_class", "observation_space", "an_attribute_of_a_later_version"])
-def test_crafted_attribute_is_refused_and_does_not_run(attribute, model_file, tmp_path, capsys):
+def test_crafted_attribute_is_refused_and_does_not_run(attribute, small_model_path, tmp_path, capsys):
     marker = tmp_path / "ran"
     crafted = edit_model_data(
-        model_file, lambda data: data.update({attribute: serialized(RunsCommand(marker))}), tmp_path / "crafted.zip"
+        small_model_path,
+        lambda data: data.update({attribute: serialized(RunsCommand(marker))}),
+        tmp_path / "crafted.zip",
     )
     with pytest.raises(ValueError, match=rf"crafted.zip, entry 'data', attribute '{attribute}': refusing .*{SYSTEM}"):
         PRMORL.load(crafted)
@@ -50,25 +47,25 @@ def test_crafted_attribute_is_refused_and_does_not_run(attribute, model_file, tm
 
 
 @pytest.mark.parametrize("saved", ["text", "pickled"])
-def test_a_saved_env_is_refused_and_not_made(saved, model_file, tmp_path, planted_module):
+def test_a_saved_env_is_refused_and_not_made(saved, small_model_path, tmp_path, planted_module):
     # SB3 never saves the env; its load would make an env of a saved id, importing the id's module.
     env = PLANTED_ENV_ID if saved == "text" else serialized(PLANTED_ENV_ID)
-    crafted = edit_model_data(model_file, lambda data: data.update(env=env), tmp_path / "crafted.zip")
+    crafted = edit_model_data(small_model_path, lambda data: data.update(env=env), tmp_path / "crafted.zip")
     with pytest.raises(ValueError, match=r"crafted.zip: its 'data' entry holds an 'env'"):
         PRMORL.load(crafted)
     assert not planted_module.exists() and PLANTED_MODULE not in sys.modules
 
 
-def test_a_replaced_attribute_is_not_read(model_file, tmp_path):
+def test_a_replaced_attribute_is_not_read(small_model_path, tmp_path):
     marker = tmp_path / "ran"
     crafted = edit_model_data(
-        model_file, lambda data: data.update(notes=serialized(RunsCommand(marker))), tmp_path / "crafted.zip"
+        small_model_path, lambda data: data.update(notes=serialized(RunsCommand(marker))), tmp_path / "crafted.zip"
     )
     assert PRMORL.load(crafted, custom_objects={"notes": "replaced"}).notes == "replaced"
     assert not marker.exists()
 
 
-def test_crafted_tensor_entry_is_refused_and_does_not_run(model_file, tmp_path, capsys):
+def test_crafted_tensor_entry_is_refused_and_does_not_run(small_model_path, tmp_path, capsys):
     marker = tmp_path / "ran"
 
     def payload(_: bytes) -> bytes:
@@ -76,7 +73,7 @@ def test_crafted_tensor_entry_is_refused_and_does_not_run(model_file, tmp_path, 
         th.save({"weight": th.zeros(2), "hook": RunsCommand(marker)}, buffer)
         return buffer.getvalue()
 
-    crafted = rewrite_zip_entry(model_file, "policy.pth", payload, tmp_path / "crafted.zip")
+    crafted = rewrite_zip_entry(small_model_path, "policy.pth", payload, tmp_path / "crafted.zip")
     with pytest.raises(ValueError, match=rf"crafted.zip, entry 'policy.pth': refusing to load the global {SYSTEM}"):
         PRMORL.load(crafted)
     assert_cli_error(capsys, ["adapt", str(crafted)], "crafted.zip, entry 'policy.pth'", "system")

@@ -12,11 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from sb3_prmorl import load_dataset
 from sb3_prmorl._io import write_text_exclusive
 from sb3_prmorl.evaluation import ParetoFrontResult
 
-BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +51,8 @@ def _cell(bench, method: str, adapt: bool):
     )
 
 
-def test_cells_run_once_and_build_the_table(bench, tmp_path: Path) -> None:
-    dataset = load_dataset("embedded")
+def test_cells_run_once_and_build_the_table(embedded_dataset, bench, tmp_path: Path) -> None:
+    dataset = embedded_dataset
     specs = [_cell(bench, "mse", adapt=True), _cell(bench, "bcp", adapt=False)]
     calls = []
     bench.run_cells(specs, {"toy": dataset}, tmp_path, lambda: calls.append(1))
@@ -76,10 +75,10 @@ def test_cells_run_once_and_build_the_table(bench, tmp_path: Path) -> None:
     assert all(cell.strip() != "-" for cell in row[2:6])
 
 
-def test_ray_path_names_the_extra(bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ray_path_names_the_extra(embedded_dataset, bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails
     with pytest.raises(SystemExit, match=r"sb3-prmorl\[ray\]"):
-        bench.run_cells([_cell(bench, "bcp", adapt=False)], {"toy": load_dataset("embedded")}, tmp_path,
+        bench.run_cells([_cell(bench, "bcp", adapt=False)], {"toy": embedded_dataset}, tmp_path,
                         lambda: None, ray_address="auto")  # fmt: skip
 
 
@@ -91,8 +90,8 @@ def test_exclusive_write_never_replaces(tmp_path: Path) -> None:
     assert [path.name for path in target.parent.iterdir()] == ["cell.json"]  # no temporary file left
 
 
-def test_a_complete_cell_is_never_rewritten(bench, tmp_path: Path) -> None:
-    dataset = load_dataset("embedded")
+def test_a_complete_cell_is_never_rewritten(embedded_dataset, bench, tmp_path: Path) -> None:
+    dataset = embedded_dataset
     spec = _cell(bench, "bcp", adapt=False)
     bench.run_cells([spec], {"toy": dataset}, tmp_path, lambda: None)
     path = spec.result_path(tmp_path, "front")
@@ -103,19 +102,21 @@ def test_a_complete_cell_is_never_rewritten(bench, tmp_path: Path) -> None:
     assert (path.read_text(), path.stat().st_ino, path.stat().st_mtime_ns) == before
 
 
-def test_an_incomplete_cell_is_run_again_whole(bench, tmp_path: Path) -> None:
+def test_an_incomplete_cell_is_run_again_whole(embedded_dataset, bench, tmp_path: Path) -> None:
     spec = _cell(bench, "mse", adapt=True)
     stale = spec.result_path(tmp_path, "fixed")
     stale.parent.mkdir(parents=True)
     stale.write_text("a store cut off before the adapted variant")
     assert not spec.is_done(tmp_path)
-    bench.run_cells([spec], {"toy": load_dataset("embedded")}, tmp_path, lambda: None)
+    bench.run_cells([spec], {"toy": embedded_dataset}, tmp_path, lambda: None)
     fixed = ParetoFrontResult.from_json(stale)
     adapted = ParetoFrontResult.from_json(spec.result_path(tmp_path, "adapted"))
     assert fixed.metadata["finished_utc"] == adapted.metadata["finished_utc"]  # both from the one new run
 
 
-def test_ray_runs_a_raising_cell_once_and_sets_threads(bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_ray_runs_a_raising_cell_once_and_sets_threads(
+    embedded_dataset, bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     ray = pytest.importorskip("ray")
     token = tmp_path / "ray_token"
     token.write_text(secrets.token_hex(32))
@@ -130,7 +131,7 @@ def test_ray_runs_a_raising_cell_once_and_sets_threads(bench, tmp_path: Path, mo
 
     good = dataclasses.replace(_cell(bench, "bcp", adapt=False), torch_threads=1)
     bad = dataclasses.replace(good, name="toy_bad", model_kwargs={"no_such_argument": 1})
-    dataset = load_dataset("embedded")
+    dataset = embedded_dataset
     with pytest.raises(SystemExit, match="1 cell.* failed: toy_bad"):
         bench.run_cells([good, bad], {"toy": dataset}, tmp_path / "ray", lambda: None, "local", runner=logged)
     assert sorted(attempts.read_text().split()) == ["toy_bad", "toy_bcp"]  # the raising cell ran once

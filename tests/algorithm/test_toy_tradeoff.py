@@ -1,9 +1,13 @@
 """On a one-step task with a known answer, the learned action follows the preference and beats the data."""
 
 import numpy as np
+import pytest
 
 from sb3_prmorl import PRMORL
 from tests._core_helpers import small_policy_kwargs, tradeoff_dataset, tradeoff_rewards
+
+# Each test here trains more than about 1,000 gradient steps.
+pytestmark = pytest.mark.slow
 
 
 def test_action_moves_with_preference_and_beats_behaviour():

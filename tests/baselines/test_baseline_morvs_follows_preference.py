@@ -1,8 +1,12 @@
 """MORvS(P) acts for the target preference: on the trade-off task its action rises with w1 across the range."""
 
 import numpy as np
+import pytest
 
 from tests._baseline_helpers import make_baseline, preference_sweep
+
+# Each test here trains more than about 1,000 gradient steps.
+pytestmark = pytest.mark.slow
 
 
 def test_morvs_action_moves_with_the_preference():

@@ -1,8 +1,12 @@
 """BC(P) reproduces the behaviour policy of each preference: a ~ E[clip(w1 - w2 + noise)] on the trade-off task."""
 
 import numpy as np
+import pytest
 
 from tests._baseline_helpers import make_baseline, preference_sweep
+
+# Each test here trains more than about 1,000 gradient steps.
+pytestmark = pytest.mark.slow
 
 
 def test_bcp_reproduces_the_behaviour_at_each_preference():

@@ -6,7 +6,6 @@ import pytest
 from stable_baselines3 import TD3
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_model_file
 from tests._hostile_files import (
     assert_api_error,
     assert_cli_error,
@@ -14,11 +13,6 @@ from tests._hostile_files import (
     flip_bytes_in_zip_entry,
     truncated_copy,
 )
-
-
-@pytest.fixture(scope="module")
-def good_model(tmp_path_factory):
-    return small_model_file(tmp_path_factory.mktemp("good") / "good.zip")
 
 
 def newer_version(good, tmp):
@@ -53,15 +47,15 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_api_raises_one_value_error(case, good_model, tmp_path):
+def test_api_raises_one_value_error(case, small_model_path, tmp_path):
     make, expected = CASES[case]
-    assert_api_error(PRMORL.load, make(good_model, tmp_path), ValueError, expected)
+    assert_api_error(PRMORL.load, make(small_model_path, tmp_path), ValueError, expected)
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_cli_prints_one_line_and_exits_2(case, good_model, tmp_path, capsys):
+def test_cli_prints_one_line_and_exits_2(case, small_model_path, tmp_path, capsys):
     make, expected = CASES[case]
-    path = str(make(good_model, tmp_path))
+    path = str(make(small_model_path, tmp_path))
     assert_cli_error(capsys, ["evaluate", path], expected)
     assert_cli_error(capsys, ["adapt", path], expected)
 
@@ -72,5 +66,5 @@ def test_missing_file(tmp_path, capsys):
     assert_cli_error(capsys, ["evaluate", str(tmp_path / "missing.zip")], "missing.zip: no such model file")
 
 
-def test_the_good_file_loads(good_model):
-    assert PRMORL.load(good_model).n_objectives == 2
+def test_the_good_file_loads(small_model_path):
+    assert PRMORL.load(small_model_path).n_objectives == 2
