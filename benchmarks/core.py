@@ -299,6 +299,14 @@ class BenchmarkData:
         return preference_gap_variant(dataset, self.gap_variant) if self.gap_variant else dataset
 
 
+def model_kwargs(method: str, data: BenchmarkData, diffusion_candidates: int) -> dict[str, Any]:
+    """A method's constructor arguments on the data, with the number of actions the Diffusion policy samples."""
+    kwargs = data.model_kwargs(METHODS[method])
+    if METHODS[method].policy == "DiffusionPolicy":
+        kwargs["n_action_candidates"] = diffusion_candidates
+    return kwargs
+
+
 def _registry() -> dict[str, BenchmarkData]:
     datasets: dict[str, BenchmarkData] = {}
     for task, env_id, unit in (("halfcheetah", "MO-HalfCheetah-v2", 1e6), ("swimmer", "MO-Swimmer-v2", 1e4)):

@@ -62,27 +62,28 @@ from typing import Any
 import numpy as np
 import torch as th
 from core import DATASETS as CORE_DATASETS
-from core import PAPER_HV, code_version, format_value, load_d4morl_dataset, machine_info
+from core import METHODS as CORE_METHODS
+from core import PAPER_HV, code_version, format_value, load_d4morl_dataset, machine_info, model_kwargs
 
-from sb3_prmorl import PRMORL, paper_settings
 from sb3_prmorl._io import write_text_atomic, write_text_exclusive
-from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 
-#: The classes a cell can train, by the name a :class:`CellSpec` carries (names travel to Ray workers).
-MODEL_CLASSES: dict[str, type] = {"PRMORL": PRMORL, "BCP": BCP, "MOCQL": MOCQL, "MORvS": MORvS}
+#: The paper's columns, in its order: base methods of the core's registry.
+TABLE_METHODS = ("bcp", "mocql", "morvs", "diffusion", "cvae", "mse")
 
-#: Method name -> (label in the table, model class name, policy).
+#: Method name -> (label in the table, model class name, policy), from the core's registry (names travel to Ray
+#: workers, classes do not).
 METHODS: dict[str, tuple[str, str, str]] = {
-    "bcp": ("BC(P)", "BCP", "MlpPolicy"),
-    "mocql": ("MO-CQL", "MOCQL", "MlpPolicy"),
-    "morvs": ("MORvS(P)", "MORvS", "MlpPolicy"),
-    "diffusion": ("Diffusion", "PRMORL", "DiffusionPolicy"),
-    "cvae": ("CVAE", "PRMORL", "CVAEPolicy"),
-    "mse": ("MSE", "PRMORL", "MSEPolicy"),
-}
+    name: (CORE_METHODS[name].label.removeprefix("PRMORL "), CORE_METHODS[name].model_class.__name__,
+           CORE_METHODS[name].policy)
+    for name in TABLE_METHODS
+}  # fmt: skip
+
+#: The classes a cell can train, by the name a :class:`CellSpec` carries.
+MODEL_CLASSES: dict[str, type] = {CORE_METHODS[name].model_class.__name__: CORE_METHODS[name].model_class
+                                  for name in TABLE_METHODS}  # fmt: skip
 
 #: The D4MORL-style datasets of the core's registry: name -> (env id, PGMORL folder, quality).
 DATASETS: dict[str, tuple[str, str, str]] = {
@@ -519,19 +520,9 @@ def missing_cells(specs: Sequence[CellSpec], out: Path) -> list[str]:
 # --- main -----------------------------------------------------------------------------------------------------
 
 
-def d4morl_model_kwargs(method: str, quality: str, diffusion_candidates: int, paper: bool = False) -> dict[str, Any]:
-    """
-    A PRMORL method's settings: the library's defaults, or with ``paper`` the paper's for this regulariser and
-    data (:func:`sb3_prmorl.paper_settings`: theta 1 for Diffusion on amateur data, the paper's w_hat input, ...),
-    and the number of actions the Diffusion policy samples per state when acting.
-    """
-    _, model_class, policy = METHODS[method]
-    if model_class != "PRMORL":
-        return {}
-    kwargs: dict[str, Any] = paper_settings(policy, f"d4morl-{quality}") if paper else {}
-    if policy == "DiffusionPolicy":
-        kwargs["n_action_candidates"] = diffusion_candidates
-    return kwargs
+def d4morl_model_kwargs(method: str, dataset: str, diffusion_candidates: int) -> dict[str, Any]:
+    """The core's settings for the method on a D4MORL-style set (the library's defaults)."""
+    return model_kwargs(method, CORE_DATASETS[dataset], diffusion_candidates)
 
 
 def method_steps(args: argparse.Namespace, method: str) -> int:
@@ -707,7 +698,7 @@ def main() -> None:
     specs = build_specs(
         args,
         [(name, DATASETS[name][0], f"n{args.n_trajectories}") for name in args.datasets],
-        lambda name, method: d4morl_model_kwargs(method, DATASETS[name][2], args.diffusion_candidates),
+        lambda name, method: d4morl_model_kwargs(method, name, args.diffusion_candidates),
         {"command": command, "budget": budget, "benchmark": "d4morl", "code": code_version()},
     )
     datasets = {

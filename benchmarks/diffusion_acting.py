@@ -78,7 +78,7 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
         cell = new_cell(seed, args, model.num_timesteps, model_from=str(model_path), train_seconds=None)
     else:
-        kwargs = d4morl_model_kwargs("diffusion", "amateur", args.candidates)
+        kwargs = d4morl_model_kwargs("diffusion", "halfcheetah-amateur", args.candidates)
         begin = time.perf_counter()
         model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
         model.learn(args.steps)

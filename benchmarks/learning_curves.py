@@ -51,12 +51,12 @@ import torch as th
 from core import (
     DATASETS,
     METHODS,
-    BenchmarkData,
     CellStore,
     Timer,
     add_thread_option,
     format_value,
     front_metrics,
+    model_kwargs,
     provenance,
     require_clean_tree,
     utc_now,
@@ -75,14 +75,6 @@ DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
 def load_named_dataset(name: str, args: argparse.Namespace) -> MODataset:
     """A registry dataset, read from the ``--cache-data`` folder."""
     return DATASETS[name].load(args.cache_data, args.pgmorl, args.n_trajectories)
-
-
-def model_kwargs(method: str, data: BenchmarkData, diffusion_candidates: int) -> dict[str, Any]:
-    """A method's constructor arguments on the data, with the Diffusion policy's candidate count."""
-    kwargs = data.model_kwargs(METHODS[method])
-    if METHODS[method].policy == "DiffusionPolicy":
-        kwargs["n_action_candidates"] = diffusion_candidates
-    return kwargs
 
 
 def grid_subset(n_objectives: int, n_preferences: int | None) -> np.ndarray:

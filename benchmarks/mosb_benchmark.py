@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from core import DATASETS, model_kwargs
 from d4morl_benchmark import (
     METHODS,
     add_common_arguments,
@@ -40,9 +41,7 @@ from d4morl_benchmark import (
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data import MODataset, load_d4rl
 from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb_datasets
-
-#: SPEC's eta on single-preference data, by env.
-MOSB_ETA = {"MOSB-HalfCheetah-v5": 0.01, "MOSB-Hopper-v5": 0.5, "MOSB-Walker2d-v5": 0.5}
+from sb3_prmorl.paper import MOSB_BC_SCALE
 
 #: The small default budget (about 15 minutes here for HalfCheetah medium).
 DEFAULT_STEPS = 1000
@@ -54,14 +53,9 @@ DEFAULT_METHOD_STEPS = {"mocql": 200}
 
 
 def mosb_model_kwargs(method: str, env_id: str, diffusion_candidates: int) -> dict[str, Any]:
-    """SPEC's single-preference settings for PRMORL: theta 1 (the whole simplex) and the env's eta."""
-    _, model_class, policy = METHODS[method]
-    if model_class != "PRMORL":
-        return {}
-    kwargs: dict[str, Any] = {"theta": 1.0, "bc_scale": MOSB_ETA[env_id]}
-    if policy == "DiffusionPolicy":
-        kwargs["n_action_candidates"] = diffusion_candidates
-    return kwargs
+    """The core's settings for the method on this env's single-preference data (PRMORL: theta 1, the paper's eta)."""
+    data = next(data for data in DATASETS.values() if data.is_mosb and data.env_id == env_id)
+    return model_kwargs(method, data, diffusion_candidates)
 
 
 def load_mosb_datasets(args: argparse.Namespace) -> dict[str, MODataset]:
@@ -84,7 +78,7 @@ def load_mosb_datasets(args: argparse.Namespace) -> dict[str, MODataset]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument("--envs", nargs="+", choices=list(MOSB_ETA), default=["MOSB-HalfCheetah-v5"])
+    parser.add_argument("--envs", nargs="+", choices=list(MOSB_BC_SCALE), default=["MOSB-HalfCheetah-v5"])
     parser.add_argument("--kinds", nargs="+", choices=list(MOSB_KINDS), default=["medium"])
     parser.add_argument("--methods", nargs="+", choices=list(METHODS), default=list(DEFAULT_METHODS))
     parser.add_argument("--sac-steps", type=int, default=DEFAULT_SAC_STEPS, help="SAC steps to the medium policy")
@@ -128,7 +122,7 @@ def main() -> None:
                 "Hv in units of 1e6, reference point 0, objectives `vx + 1` and `5 - sum(a^2)` per step of "
                 "1000-step episodes. D is the dataset's own non-dominated trajectory returns: single-preference "
                 "data cover one corner of the front, and the methods must reach the rest from it. PRMORL: theta 1, "
-                f"eta {', '.join(f'{e} {MOSB_ETA[e]}' for e in args.envs)}.",
+                f"eta {', '.join(f'{e} {MOSB_BC_SCALE[e]}' for e in args.envs)}.",
             ],
             [
                 "The paper's Table 2 trains 1e6 gradient steps on D4RL's medium, medium-replay and medium-expert "

@@ -38,7 +38,7 @@ def _cell(bench, method: str, adapt: bool):
         method=method,
         model_class=model_class,
         policy=policy,
-        model_kwargs=bench.d4morl_model_kwargs(method, "amateur", diffusion_candidates=2),
+        model_kwargs=bench.d4morl_model_kwargs(method, "halfcheetah-amateur", diffusion_candidates=2),
         env_id="MO-HalfCheetah-v2",
         steps=3,
         seed=0,
