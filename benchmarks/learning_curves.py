@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import argparse
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -197,7 +197,8 @@ def report(args: argparse.Namespace) -> None:
     """Write the summary markdown, the plots and ``d4morl_table.md`` from the cells."""
     cells = CellStore(args.out / "cells").cells()
     datasets = sorted({cell["dataset"] for cell in cells})
-    behaviour = {name: behaviour_hv(name, args) for name in datasets}
+    loaded = {name: load_named_dataset(name, args) for name in datasets}
+    behaviour = {name: behaviour_row(data, np.zeros(data.n_objectives))[1] for name, data in loaded.items()}
     lines = [
         "# Learning curves",
         "",
@@ -240,16 +241,32 @@ def report(args: argparse.Namespace) -> None:
                         lines.append(f"| {label} | {step} | {value} | {seconds:.0f} | {paper} |")
             lines.append("")
         if data.gap_variant:
-            lines += gap_utility_lines(name, cells, load_named_dataset(name, args).metadata)
+            lines += utility_split_lines(
+                name,
+                cells,
+                lambda preferences, metadata=loaded[name].metadata: in_preference_gaps(preferences, metadata),
+                "inside and outside the preference gaps",
+            )
+        # Preferences beyond the data's own range of behaviour preferences are extrapolation for every method.
+        low, high = (bound(loaded[name].estimated_preferences()[:, 0]) for bound in (np.min, np.max))
+        lines += utility_split_lines(
+            name,
+            cells,
+            in_behaviour_range(loaded[name]),
+            f"inside and outside the data's range of behaviour preferences (w_1 in [{low:.2f}, {high:.2f}])",
+        )
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
+    plot_fronts(cells, loaded, args)
 
 
-def gap_utility_lines(name: str, cells: list[dict[str, Any]], metadata: dict[str, Any]) -> list[str]:
+def utility_split_lines(
+    name: str, cells: list[dict[str, Any]], inside: Callable[[np.ndarray], np.ndarray], title: str
+) -> list[str]:
     """
-    EU (mean of ``w . R(w)``) over the evaluation preferences inside the dataset's preference gaps and over those
-    outside, per method at its last checkpoint, mean ± std over seeds.
+    EU (mean of ``w . R(w)``) over the evaluation preferences that ``inside`` marks and over the others, per method
+    at its last checkpoint, mean ± std over seeds.
     """
     rows: dict[str, dict[str, list[float]]] = {}
     for cell in cells:
@@ -258,26 +275,23 @@ def gap_utility_lines(name: str, cells: list[dict[str, Any]], metadata: dict[str
         point, variant = cell["checkpoints"][-1], main_variant(cell)
         returns = np.asarray(point[variant]["mean_returns"])
         preferences = grid_subset(returns.shape[1], point["protocol"]["n_preferences"])
-        utility, gap = (preferences * returns).sum(axis=1), in_preference_gaps(preferences, metadata)
+        utility, mask = (preferences * returns).sum(axis=1), inside(preferences)
         label = f"{METHODS[cell['method']].label} ({variant}, step {point['step']})"
-        for where, mask in (("inside", gap), ("outside", ~gap)):
+        for where, part in (("inside", mask), ("outside", ~mask)):
             seeds = rows.setdefault(label, {}).setdefault(where, [])
-            if mask.any():  # a screening grid may have no preference inside a gap
-                seeds.append(float(utility[mask].mean()))
-    lines = [
-        "### EU inside and outside the preference gaps",
-        "",
-        "| method | inside | outside |",
-        "| --- | --- | --- |",
-    ]
+            if part.any():  # a screening grid may have no preference on one side
+                seeds.append(float(utility[part].mean()))
+    lines = [f"### EU {title}", "", "| method | inside | outside |", "| --- | --- | --- |"]
     lines += [f"| {label} | {format_value(v['inside'], 1, 5)} | {format_value(v['outside'], 1, 5)} |"
               for label, v in sorted(rows.items())]  # fmt: skip
     return [*lines, ""]
 
 
-def behaviour_hv(name: str, args: argparse.Namespace) -> float:
-    dataset = load_named_dataset(name, args)
-    return behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
+def in_behaviour_range(dataset: MODataset) -> Callable[[np.ndarray], np.ndarray]:
+    """Whether each preference lies within the per-objective range of the data's behaviour preferences."""
+    behaviour = dataset.estimated_preferences()
+    low, high = behaviour.min(axis=0), behaviour.max(axis=0)
+    return lambda preferences: np.all((preferences >= low - 1e-9) & (preferences <= high + 1e-9), axis=1)
 
 
 def column_label(method: str, cells: list[dict[str, Any]]) -> str:
@@ -364,6 +378,42 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
         figure.tight_layout()
         (args.out / "plots").mkdir(parents=True, exist_ok=True)
         figure.savefig(args.out / "plots" / f"{name}.png", dpi=100)
+        plt.close(figure)
+
+
+def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], args: argparse.Namespace) -> None:
+    """
+    Each method's front at its last checkpoint (lowest seed; PRMORL adapted where it was) over the data's own
+    trajectory returns, one figure per two-objective dataset, as the paper's Figure 3.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return
+    for name, dataset in datasets.items():
+        if dataset.n_objectives != 2:
+            continue
+        figure, axis = plt.subplots(figsize=(6, 4.5))
+        axis.scatter(*dataset.trajectory_returns().T, s=4, c="0.75", linewidths=0, label="data (trajectory returns)")
+        chosen: dict[str, dict[str, Any]] = {}
+        for cell in sorted(cells, key=lambda c: c["seed"]):
+            if cell["dataset"] == name and cell["method"] not in chosen:
+                chosen[cell["method"]] = cell
+        for method, cell in chosen.items():
+            point = cell["checkpoints"][-1]
+            returns = np.asarray(point[main_variant(cell)]["mean_returns"])
+            label = f"{METHODS[method].label} (seed {cell['seed']}, step {point['step']})"
+            axis.plot(*returns.T, marker="o", markersize=2.5, linewidth=0.8, label=label)
+        axis.set_xlabel("objective 1")
+        axis.set_ylabel("objective 2")
+        axis.legend(fontsize=7)
+        axis.set_title(f"{name}: fronts over the data")
+        figure.tight_layout()
+        (args.out / "plots").mkdir(parents=True, exist_ok=True)
+        figure.savefig(args.out / "plots" / f"{name}_fronts.png", dpi=100)
         plt.close(figure)
 
 
