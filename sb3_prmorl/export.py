@@ -39,7 +39,7 @@ from torch import nn
 
 from sb3_prmorl._io import atomic_path
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
-from sb3_prmorl.preferences import preference_features
+from sb3_prmorl.preferences import clip_preferences, preference_features
 from sb3_prmorl.version import __version__
 
 if TYPE_CHECKING:
@@ -57,12 +57,21 @@ class ActingGraph(nn.Module):
 
     :param policy: the trained policy
     :param preference_input: the model's ``preference_input`` (``"separate"`` or ``"augmented"``)
+    :param preference_range: the data's behaviour-preference range to clip to (``PRMORL.acting_preferences``), or
+        ``None``
     """
 
-    def __init__(self, policy: PRMORLPolicy, preference_input: str) -> None:
+    def __init__(
+        self, policy: PRMORLPolicy, preference_input: str, preference_range: list[list[float]] | None = None
+    ) -> None:
         super().__init__()
         self.policy = policy
         self.preference_input = preference_input
+        self.clips_preferences = preference_range is not None
+        if preference_range is not None:
+            low, high = (th.as_tensor(bound, dtype=th.float32, device=policy.device) for bound in preference_range)
+            self.register_buffer("preference_low", low)
+            self.register_buffer("preference_high", high)
         low, high = policy.action_space.low, policy.action_space.high
         # float32 as in SB3's unscale_action on float32 bounds (high - low rounded once, before the product).
         self.register_buffer("action_low", th.as_tensor(low, dtype=th.float32, device=policy.device))
@@ -79,6 +88,8 @@ class ActingGraph(nn.Module):
         :return: actions in the env's bounds, shape ``(batch, act_dim)``
         """
         preference = preference / preference.sum(dim=1, keepdim=True)
+        if self.clips_preferences:  # PRMORL.acting_preferences
+            preference = clip_preferences(preference, self.preference_low, self.preference_high)
         features = preference_features(preference, bc_weight, self.preference_input)
         conditions = th.cat((self.policy.normalize_observation(observation), features), dim=1)
         if isinstance(self.policy, DiffusionPolicy):
@@ -158,7 +169,8 @@ def export_onnx(model: PRMORL, path: str | os.PathLike[str]) -> Path:
             raise ImportError(f"ONNX export needs {name}: pip install sb3-prmorl[onnx]") from error
     inputs = example_inputs(model)
     batch = th.export.Dim("batch")
-    graph = ActingGraph(policy, model.preference_input).train(False)
+    preference_range = model.data_preference_range if model.act_within_data_preferences else None
+    graph = ActingGraph(policy, model.preference_input, preference_range).train(False)
     # float32 even where the model acts under bfloat16 autocast; no_grad takes the inference path of mish.
     with th.no_grad(), th.autocast(policy.device.type, enabled=False), _quiet_exporter():
         program = th.onnx.export(

@@ -152,6 +152,19 @@ def preference_features(preferences: th.Tensor, bc_weights: th.Tensor, mode: str
     raise ValueError(f"preference_input must be one of {PREFERENCE_INPUTS}, got {mode!r}")
 
 
+def clip_preferences(preferences: th.Tensor, low: th.Tensor, high: th.Tensor) -> th.Tensor:
+    """
+    Each preference moved into the box ``[low, high]`` (per objective) and back onto the simplex: for 2 objectives,
+    the nearest preference whose weights lie within the bounds.
+
+    :param preferences: simplex rows, shape ``(batch, n_objectives)``
+    :param low: lower bound per objective, shape ``(n_objectives,)``
+    :param high: upper bound per objective, shape ``(n_objectives,)``
+    """
+    clipped = th.minimum(th.maximum(preferences, low), high)
+    return clipped / clipped.sum(dim=1, keepdim=True)
+
+
 def sample_dirichlet(n: int, n_objectives: int, generator: th.Generator | None = None, device=None) -> th.Tensor:
     """Uniform samples from the simplex (flat Dirichlet), by normalising exponential draws."""
     draws = -th.log(th.rand(n, n_objectives, generator=generator, device=device).clamp_min(1e-12))

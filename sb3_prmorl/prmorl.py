@@ -19,7 +19,7 @@ from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.precision import bf16_is_fast
-from sb3_prmorl.preferences import PREFERENCE_INPUTS, preference_features
+from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preference_features
 
 
 class PRMORL(OfflineMOAlgorithm):
@@ -70,6 +70,10 @@ class PRMORL(OfflineMOAlgorithm):
     :param ema_every: gradient steps between EMA updates
     :param use_dataset_preferences: train with the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
+    :param act_within_data_preferences: act at each target preference with the networks given the nearest
+        preference within the range of the data's behaviour preferences (per objective), keeping the target's
+        ``w_bc``. Trained with theta 0, actor and critic have seen only those preferences; beyond them the
+        Diffusion policy's samples and its critic's pick fail (see the README, "Benchmarks")
     :param use_bf16: run the network passes of training and acting under bfloat16 autocast (losses, optimiser
         state and parameters stay float32). ``None`` (the default) turns it on where bfloat16 is fast
         (:func:`sb3_prmorl.precision.bf16_is_fast`: a CPU with AMX or AVX512-BF16, a GPU of compute capability
@@ -114,6 +118,7 @@ class PRMORL(OfflineMOAlgorithm):
         ema_start: int = 1000,
         ema_every: int = 5,
         use_dataset_preferences: bool = False,
+        act_within_data_preferences: bool = False,
         use_bf16: bool | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
@@ -168,6 +173,9 @@ class PRMORL(OfflineMOAlgorithm):
         self.ema_start = ema_start
         self.ema_every = ema_every
         self.use_bf16 = use_bf16
+        self.act_within_data_preferences = act_within_data_preferences
+        #: Per objective, the lowest and the highest weight among the training data's behaviour preferences.
+        self.data_preference_range: list[list[float]] | None = None
         if _init_setup_model:
             self._setup_model()
 
@@ -180,6 +188,24 @@ class PRMORL(OfflineMOAlgorithm):
 
     def _buffer_kwargs(self) -> dict[str, Any]:
         return {"bc_weight_min": self.bc_weight_min}
+
+    def _build_buffer(self) -> None:
+        super()._build_buffer()
+        anchors = self.replay_buffer.trajectory_preferences
+        self.data_preference_range = [anchors.min(dim=0).values.tolist(), anchors.max(dim=0).values.tolist()]
+
+    def acting_preferences(self, preferences: th.Tensor) -> th.Tensor:
+        """
+        The preferences the networks act with: with ``act_within_data_preferences``, each moved into the range of
+        the training data's behaviour preferences (:func:`~sb3_prmorl.preferences.clip_preferences`), else as given.
+
+        :param preferences: simplex rows, shape ``(batch, n_objectives)``
+        """
+        if not self.act_within_data_preferences or self.data_preference_range is None:
+            return preferences
+        low, high = (th.as_tensor(bound, dtype=preferences.dtype, device=preferences.device)
+                     for bound in self.data_preference_range)  # fmt: skip
+        return clip_preferences(preferences, low, high)
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -324,7 +350,9 @@ class PRMORL(OfflineMOAlgorithm):
         def conditions(observations: th.Tensor, preferences: th.Tensor) -> th.Tensor:
             return self._conditions(self.policy.normalize_observation(observations), preferences, weights)
 
-        return self._act_batch(observations, preferences, conditions, deterministic)
+        # w_bc stays that of the target preference, which adaptation tuned it for.
+        acting = self.acting_preferences(th.as_tensor(np.asarray(preferences, dtype=np.float32))).numpy()
+        return self._act_batch(observations, acting, conditions, deterministic)
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """
