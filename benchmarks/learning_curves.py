@@ -67,6 +67,7 @@ from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset, in_preference_gaps
 from sb3_prmorl.evaluation import evaluate_pareto_front
+from sb3_prmorl.metrics import expected_utility_max
 from sb3_prmorl.preferences import evaluation_preferences
 
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
@@ -175,15 +176,24 @@ def main_variant(cell: dict[str, Any]) -> str:
     return next(variant for variant in ("adapted", "front", "fixed") if variant in first)
 
 
+def front_eum(front: dict[str, Any], n_preferences: int) -> float:
+    """A front's EUM: as recorded, or for cells older than that record, from its mean returns."""
+    if "expected_utility_max" in front:
+        return front["expected_utility_max"]
+    returns = np.asarray(front["mean_returns"])
+    return expected_utility_max(grid_subset(returns.shape[1], n_preferences), returns)
+
+
 def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tuple[str, str], dict[int, list]]:
-    """(dataset, method) -> step -> [(hv, sp, eu, train_seconds) per seed]."""
+    """(dataset, method) -> step -> [(hv, sp, eu, train_seconds, eum) per seed]."""
     table: dict[tuple[str, str], dict[int, list]] = {}
     for cell in cells:
         key = variant or main_variant(cell)
         for point in cell["checkpoints"]:
             if key in point:
                 front = point[key]
-                row = (front["hypervolume"], front["sparsity"], front["expected_utility"], point["train_seconds"])
+                row = (front["hypervolume"], front["sparsity"], front["expected_utility"], point["train_seconds"],
+                       front_eum(front, point["protocol"]["n_preferences"]))  # fmt: skip
                 table.setdefault((cell["dataset"], cell["method"]), {}).setdefault(point["step"], []).append(row)
     return table
 
@@ -221,7 +231,9 @@ def report(args: argparse.Namespace) -> None:
         paper_b = data.paper_hv.get("B", "-")
         lines += [f"## {name}", "", f"B = {behaviour[name] / data.hv_unit:.3g}, paper's B (full data) = {paper_b}.", ""]
         # EU differences between methods are a fraction of a percent: give it more digits.
-        for metric, index, digits in (("Hv", 0, 3), ("EU", 2, 5), ("Sp", 1, 3)):
+        # EUM (the online-MORL literature's and morl-baselines' expected utility: any point of the front may serve
+        # any preference) beside the paper's EU (the return reached at each preference).
+        for metric, index, digits in (("Hv", 0, 3), ("EU", 2, 5), ("EUM", 4, 5), ("Sp", 1, 3)):
             lines += [
                 f"### {metric}",
                 "",
