@@ -23,22 +23,17 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import shlex
 import statistics
-import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
-from core import code_version, front_metrics, machine_info
+from core import CellStore, Timer, add_thread_option, front_metrics, provenance
 from d4morl_benchmark import d4morl_model_kwargs
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
-from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
 
 PRECISIONS = ("fp32", "bf16")
@@ -46,12 +41,12 @@ PRECISIONS = ("fp32", "bf16")
 
 def front_record(model: PRMORL, seed: int, episodes: int) -> dict[str, Any]:
     """One 101 x ``episodes`` front at the fixed default weight, with its wall-clock and env steps."""
-    begin, load = time.perf_counter(), os.getloadavg()[0]
-    front = evaluate_pareto_front(model, n_episodes=episodes, bc_weight=model.default_bc_weight, seed=seed)
-    seconds = time.perf_counter() - begin
+    load = os.getloadavg()[0]
+    with Timer() as timer:
+        front = evaluate_pareto_front(model, n_episodes=episodes, bc_weight=model.default_bc_weight, seed=seed)
     lengths = front.episode_lengths
     return {
-        "seconds": seconds,
+        "seconds": timer.seconds,
         "load_average_start": load,
         "env_steps": int(lengths.sum()) if lengths is not None else None,
         **front_metrics(front),
@@ -60,16 +55,13 @@ def front_record(model: PRMORL, seed: int, episodes: int) -> dict[str, Any]:
 
 def new_cell(seed: int, args: argparse.Namespace, steps: int, **record: Any) -> dict[str, Any]:
     """A cell without fronts yet: the seed, data and model it evaluates, and what ran it."""
-    return {
-        "seed": seed, "dataset": str(args.dataset), "steps": steps, **record, "code": code_version(),
-        "machine": machine_info(), "command": shlex.join(["python", *sys.argv]), "fronts": {},
-    }  # fmt: skip
+    return {"seed": seed, "dataset": str(args.dataset), "steps": steps, **record, **provenance(), "fronts": {}}
 
 
 def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
     """Train (or load) one seed's model and fill its missing fronts, saving the cell after each stage."""
-    path, model_path = args.out / f"seed{seed}.json", args.cache / f"seed{seed}.zip"
-    cell: dict[str, Any] = json.loads(path.read_text()) if path.exists() else {}
+    store, name, model_path = CellStore(args.out), f"seed{seed}", args.cache / f"seed{seed}.zip"
+    cell: dict[str, Any] = store.load(name) or {}
     th.set_num_threads(args.threads)
     if cell and model_path.exists():
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
@@ -79,12 +71,12 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
         cell = new_cell(seed, args, model.num_timesteps, model_from=str(model_path), train_seconds=None)
     else:
         kwargs = d4morl_model_kwargs("diffusion", "halfcheetah-amateur", args.candidates)
-        begin = time.perf_counter()
-        model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
-        model.learn(args.steps)
+        with Timer() as timer:
+            model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
+            model.learn(args.steps)
         model.save(model_path)
-        cell = new_cell(seed, args, args.steps, model_kwargs=kwargs, train_seconds=time.perf_counter() - begin)
-        write_text_atomic(path, json.dumps(cell, indent=1))
+        cell = new_cell(seed, args, args.steps, model_kwargs=kwargs, train_seconds=timer.seconds)
+        store.save(name, cell)
         print(f"  seed {seed}: trained {args.steps} steps in {cell['train_seconds']:.0f} s", flush=True)
     model.policy.n_action_candidates = args.candidates
     for precision in args.precisions:
@@ -95,16 +87,16 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
         cell["fronts"][precision] = {
             "threads": args.threads, "candidates": args.candidates, "episodes": args.episodes, **record
         }  # fmt: skip
-        write_text_atomic(path, json.dumps(cell, indent=1))
+        store.save(name, cell)
         print(f"  seed {seed} {precision}: Hv {record['hypervolume']:.4g} in {record['seconds']:.0f} s", flush=True)
 
 
 def report(args: argparse.Namespace) -> None:
     """Print the per-seed fronts, the bf16 - fp32 differences and the seed spread, as markdown."""
-    cells = [json.loads(p.read_text()) for p in sorted(args.out.glob("seed*.json"))]
+    cells = [cell for cell in CellStore(args.out).cells() if "fronts" in cell]
     if args.reference is not None:
         # A cell that only re-timed bf16 on another cell's model takes that cell's float32 front.
-        trained = {c["seed"]: c for c in (json.loads(p.read_text()) for p in args.reference.glob("seed*.json"))}
+        trained = {c["seed"]: c for c in CellStore(args.reference).cells()}
         for cell in cells:
             if "fp32" not in cell["fronts"] and "fp32" in trained.get(cell["seed"], {}).get("fronts", {}):
                 cell["fronts"]["fp32"] = trained[cell["seed"]]["fronts"]["fp32"]
@@ -138,7 +130,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=10_000, help="gradient steps of training")
     parser.add_argument("--candidates", type=int, default=50, help="sampled actions per state when acting")
     parser.add_argument("--episodes", type=int, default=5, help="episodes per preference")
-    parser.add_argument("--threads", type=int, default=1)
+    add_thread_option(parser)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/diffusion_acting"))
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/diffusion_acting"), help="model files")
     parser.add_argument(
