@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import time
 from pathlib import Path
@@ -25,6 +24,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch as th
+from core import provenance
 from speed import synthetic_dataset
 
 import sb3_prmorl.envs  # noqa: F401  (registers the MO-* ids)
@@ -129,7 +129,8 @@ def main() -> None:
         "env_steps_per_second_median": {k: steps[k] / statistics.median(v) for k, v in timings.items()},
         "speedup_median": (steps["batched"] / statistics.median(timings["batched"]))
         / (steps["one_preference_at_a_time"] / statistics.median(timings["one_preference_at_a_time"])),
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(), "load_average": os.getloadavg()},
+        **provenance(),
+        "load_average_after": os.getloadavg(),
     }
     write_text_atomic(args.out, json.dumps(report, indent=1))
     print(f"speed-up in steps/s {report['speedup_median']:.1f}x; written to {args.out}")

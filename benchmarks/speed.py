@@ -1,8 +1,9 @@
 """Update speed of each PRMORL policy beside this machine's FLOP floor.
 
 For each policy and problem size: gradient steps per second at batch 256 (one critic step per gradient step, an
-actor step every ``policy_delay = 2``), the FLOPs of an average step (``torch.utils.flop_counter``), the matrix
-multiply rate measured in the same run, and the efficiency ``floor time / measured time``.
+actor step every ``policy_delay`` steps, the policy's default: 1 for MSE and Diffusion, 2 for CVAE), the FLOPs of
+an average step (``torch.utils.flop_counter``), the matrix multiply rate measured in the same run, and the efficiency
+``floor time / measured time``.
 
 ``--profile`` adds where a step's time goes (``torch.profiler``): the share in matrix multiplies, the kernels
 launched per step, and their fixed cost (the per-call time of a one-element op, measured in the same run). That
@@ -19,14 +20,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch as th
+from core import provenance
 from torch.utils.flop_counter import FlopCounterMode
 
 from sb3_prmorl import PRMORL, MODataset
@@ -105,18 +105,6 @@ def step_profile(model: PRMORL, n_steps: int = 20) -> dict[str, float]:
     return {"matmul_share": round(matmul / total, 3), "aten_calls_per_step": round(kernels / n_steps)}
 
 
-def machine() -> dict[str, object]:
-    """What the numbers were measured on."""
-    return {
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "cpu_count": os.cpu_count(),
-        "torch_threads": th.get_num_threads(),
-        "torch": th.__version__,
-        "python": platform.python_version(),
-    }
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
@@ -149,6 +137,7 @@ def main() -> None:
             row = {
                 "size": size,
                 "policy": policy,
+                "policy_delay": model.policy_delay,
                 "steps_per_second": round(median, 2),
                 "all_runs": [round(r, 2) for r in rates],
                 "gflop_per_step": round(flops / 1e9, 4),
@@ -161,14 +150,12 @@ def main() -> None:
             rows.append(row)
             print(json.dumps(row))
     result = {
-        "command": "python benchmarks/speed.py " + " ".join(sys.argv[1:]),
-        "machine": machine(),
+        **provenance(),
         "matmul_gflops_256x400x400_fp32": round(rate, 1),
         "launch_cost_us": round(launch_us, 2),
         "bf16": args.bf16,
         "load_average_after": os.getloadavg(),
         "batch_size": args.batch_size,
-        "policy_delay": 2,
         "results": rows,
     }
     write_text_atomic(args.output, json.dumps(result, indent=2) + "\n")
