@@ -168,6 +168,8 @@ METHODS: dict[str, Method] = {
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),
     "mse-eta10": _prmorl("PRMORL MSE, eta 10, policy_delay 2", "MSEPolicy", "mse", bc_scale=10.0, policy_delay=2),
     "mse-bf16": _prmorl("PRMORL MSE, bf16, policy_delay 2", "MSEPolicy", "mse", use_bf16=True, policy_delay=2),
+    # On single-preference data the paper's eta (0.01 on HalfCheetah) left one seed of three to collapse.
+    "mse-eta1": _prmorl("PRMORL MSE, eta 1", "MSEPolicy", "mse", bc_scale=1.0),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
