@@ -102,10 +102,11 @@ class BCWeightTable:
         )
 
 
-def _lattice_weights(preferences: np.ndarray, weights: np.ndarray) -> tuple[int, dict[tuple[int, ...], float]] | None:
+def _lattice_weights(preferences: np.ndarray, weights: np.ndarray) -> tuple[int, np.ndarray] | None:
     """
-    ``(divisions, {lattice point: weight})`` when the preferences are every point of one simplex lattice (repeated
-    points averaged), else ``None``.
+    ``(divisions, grid)`` when the 3-objective preferences are every point of one simplex lattice, with
+    ``grid[i_0, i_1]`` the weight of the point ``(i_0, i_1, divisions - i_0 - i_1) / divisions`` (repeated points
+    averaged); else ``None``.
     """
     smallest = preferences[preferences > 1e-9].min()
     divisions = int(round(1.0 / smallest))
@@ -113,15 +114,16 @@ def _lattice_weights(preferences: np.ndarray, weights: np.ndarray) -> tuple[int,
     integer = np.round(points).astype(np.int64)
     if divisions < 1 or not np.allclose(points, integer, atol=1e-6):
         return None
-    table: dict[tuple[int, ...], list[float]] = {}
-    for point, weight in zip(map(tuple, integer), weights, strict=True):
-        table.setdefault(point, []).append(float(weight))
-    if len(table) != (divisions + 1) * (divisions + 2) // 2:
+    total = np.zeros((divisions + 1, divisions + 1))
+    count = np.zeros_like(total)
+    np.add.at(total, (integer[:, 0], integer[:, 1]), weights)
+    np.add.at(count, (integer[:, 0], integer[:, 1]), 1.0)
+    if np.count_nonzero(count) != (divisions + 1) * (divisions + 2) // 2:
         return None
-    return divisions, {point: float(np.mean(values)) for point, values in table.items()}
+    return divisions, np.divide(total, count, out=np.full_like(total, np.nan), where=count > 0)
 
 
-def _triangle_interpolation(preferences: np.ndarray, divisions: int, table: dict[tuple[int, ...], float]) -> np.ndarray:
+def _triangle_interpolation(preferences: np.ndarray, divisions: int, grid: np.ndarray) -> np.ndarray:
     """
     Barycentric interpolation of 3-objective lattice weights: with ``u = d w``, ``i = floor(u)`` and
     ``r = u - i``, the fractions sum to 1 or 2. Sum 1: the upward triangle ``i + e_j`` with weights ``r_j``;
@@ -130,18 +132,16 @@ def _triangle_interpolation(preferences: np.ndarray, divisions: int, table: dict
     scaled = preferences * divisions
     floor = np.floor(scaled + 1e-9).astype(np.int64)
     fraction = np.clip(scaled - floor, 0.0, 1.0)
-    result = np.empty(len(preferences))
-    for row, (base, frac) in enumerate(zip(floor, fraction, strict=True)):
-        excess = divisions - int(base.sum())
-        if excess == 0:
-            result[row] = table[tuple(base)]
-            continue
-        upward = excess == 1
-        value = 0.0
-        for j in range(3):
-            vertex = base + (np.eye(3, dtype=np.int64)[j] if upward else 1 - np.eye(3, dtype=np.int64)[j])
-            value += (frac[j] if upward else 1.0 - frac[j]) * table[tuple(vertex)]
-        result[row] = value
+    excess = divisions - floor.sum(axis=1)
+    upward = (excess == 1)[:, None]
+    eye = np.eye(3, dtype=np.int64)
+    # vertices[n, j]: the triangle's j-th corner; a lattice point (excess 0) indexes past the grid, clipped here
+    # and replaced below.
+    vertices = np.minimum(floor[:, None, :] + np.where(upward[:, :, None], eye, 1 - eye), divisions)
+    coefficients = np.where(upward, fraction, 1.0 - fraction)
+    result = (coefficients * grid[vertices[..., 0], vertices[..., 1]]).sum(axis=1)
+    on_point = excess == 0
+    result[on_point] = grid[floor[on_point, 0], floor[on_point, 1]]
     return result
 
 
