@@ -194,18 +194,18 @@ class PRMORL(OfflineMOAlgorithm):
         anchors = self.replay_buffer.trajectory_preferences
         self.data_preference_range = [anchors.min(dim=0).values.tolist(), anchors.max(dim=0).values.tolist()]
 
-    def acting_preferences(self, preferences: th.Tensor) -> th.Tensor:
+    def acting_preferences(self, preferences: np.ndarray) -> np.ndarray:
         """
         The preferences the networks act with: with ``act_within_data_preferences``, each moved into the range of
-        the training data's behaviour preferences (:func:`~sb3_prmorl.preferences.clip_preferences`), else as given.
+        the training data's behaviour preferences (:func:`~sb3_prmorl.preferences.clip_preferences`), else the
+        given array itself (no copy: ``predict_batch`` calls this at every step).
 
         :param preferences: simplex rows, shape ``(batch, n_objectives)``
         """
         if not self.act_within_data_preferences or self.data_preference_range is None:
             return preferences
-        low, high = (th.as_tensor(bound, dtype=preferences.dtype, device=preferences.device)
-                     for bound in self.data_preference_range)  # fmt: skip
-        return clip_preferences(preferences, low, high)
+        low, high = (th.as_tensor(bound, dtype=th.float32) for bound in self.data_preference_range)
+        return clip_preferences(th.as_tensor(np.asarray(preferences, dtype=np.float32)), low, high).numpy()
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -351,8 +351,7 @@ class PRMORL(OfflineMOAlgorithm):
             return self._conditions(self.policy.normalize_observation(observations), preferences, weights)
 
         # w_bc stays that of the target preference, which adaptation tuned it for.
-        acting = self.acting_preferences(th.as_tensor(np.asarray(preferences, dtype=np.float32))).numpy()
-        return self._act_batch(observations, acting, conditions, deterministic)
+        return self._act_batch(observations, self.acting_preferences(preferences), conditions, deterministic)
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """
