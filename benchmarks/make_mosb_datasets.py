@@ -21,7 +21,7 @@ from pathlib import Path
 import torch
 
 from sb3_prmorl.data.d4rl import load_d4rl
-from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb_datasets
+from sb3_prmorl.data.mosb import MOSB_KINDS, SACRecipe, collect_mosb_datasets
 
 
 def main() -> None:
@@ -35,6 +35,9 @@ def main() -> None:
         "--target-return", type=float, help="stop the medium training at this mean return (D4RL: a third of expert)"
     )
     parser.add_argument("--eval-every", type=int, default=10_000, help="SAC steps between those evaluations")
+    parser.add_argument(
+        "--sac-kwargs", default="{}", help="further SAC arguments as JSON, e.g. '{\"learning_starts\": 10000}'"
+    )
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/cache"))
@@ -44,12 +47,15 @@ def main() -> None:
         args.env,
         args.out,
         tuple(args.kinds),
-        train_timesteps=args.train_timesteps,
-        n_steps=args.n_steps,
-        expert_timesteps=args.expert_timesteps,
-        seed=args.seed,
-        target_return=args.target_return,
-        eval_every=args.eval_every,
+        SACRecipe(
+            train_timesteps=args.train_timesteps,
+            n_steps=args.n_steps,
+            expert_timesteps=args.expert_timesteps,
+            seed=args.seed,
+            target_return=args.target_return,
+            eval_every=args.eval_every,
+            sac_kwargs=json.loads(args.sac_kwargs),
+        ),
     )
     for path in paths.values():
         summary = load_d4rl(path).summary()

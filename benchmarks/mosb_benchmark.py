@@ -40,7 +40,7 @@ from d4morl_benchmark import (
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data import MODataset, load_d4rl
-from sb3_prmorl.data.mosb import MOSB_KINDS, collect_mosb_datasets
+from sb3_prmorl.data.mosb import MOSB_KINDS, SACRecipe, collect_mosb_datasets
 from sb3_prmorl.paper import MOSB_BC_SCALE
 
 #: The small default budget (about 15 minutes here for HalfCheetah medium).
@@ -67,9 +67,8 @@ def load_mosb_datasets(args: argparse.Namespace) -> dict[str, MODataset]:
         if missing:
             print(f"collecting {env_id} {', '.join(missing)} (SAC {args.sac_steps} steps) ...", flush=True)
             started = time.perf_counter()
-            collect_mosb_datasets(
-                env_id, args.cache, missing, train_timesteps=args.sac_steps, n_steps=args.n_steps, seed=0
-            )
+            recipe = SACRecipe(train_timesteps=args.sac_steps, n_steps=args.n_steps, seed=0)
+            collect_mosb_datasets(env_id, args.cache, missing, recipe)
             print(f"collected in {time.perf_counter() - started:.0f} s", flush=True)
         for kind, path in paths.items():
             datasets[f"{env_id}_{kind}"] = load_d4rl(path)

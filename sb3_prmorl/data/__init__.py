@@ -7,7 +7,7 @@ from sb3_prmorl.data.dataset import DatasetError, MODataset
 from sb3_prmorl.data.hdf5 import load_hdf5, save_dataset
 from sb3_prmorl.data.loading import EMBEDDED_DATASET_NAME, detect_format, embedded_dataset_path, load_dataset
 from sb3_prmorl.data.minari import load_minari, save_minari
-from sb3_prmorl.data.mosb import collect_mosb, collect_mosb_datasets
+from sb3_prmorl.data.mosb import SACRecipe, collect_mosb, collect_mosb_datasets
 from sb3_prmorl.data.pgmorl import PGMORLPolicySet, load_pgmorl_policies
 from sb3_prmorl.data.preference_gaps import (
     PREFERENCE_GAP_VARIANTS,
@@ -23,6 +23,7 @@ __all__ = [
     "DatasetError",
     "MODataset",
     "PGMORLPolicySet",
+    "SACRecipe",
     "UnsafePickleError",
     "collect_d4morl",
     "collect_mosb",

@@ -3,7 +3,7 @@
 D4RL's MuJoCo datasets come from one SAC agent per env: ``medium`` is a partly trained policy's rollouts,
 ``medium-replay`` is the replay buffer that agent filled until it reached medium performance, and
 ``medium-expert`` is medium rollouts concatenated with an expert's. :func:`collect_mosb` (one kind) and
-:func:`collect_mosb_datasets` (several kinds from one agent) repeat this with
+:func:`collect_mosb_datasets` (several kinds from one agent), given a seeded :class:`SACRecipe`, repeat this with
 Stable-Baselines3's SAC on a ``MOSB-*-v5`` env (trained on ``info["scalar_reward"]``, the v5 env's own
 reward) and writes ``observations``, ``actions``, the scalar ``rewards``, ``terminals``, ``timeouts``,
 ``infos/qpos``, ``infos/qvel``, ``next_observations`` and ``infos/next_qpos``, so that
@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import time
 from collections import defaultdict
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -27,7 +28,7 @@ from sb3_prmorl.data.d4rl import save_d4rl
 from sb3_prmorl.envs import make_env
 from sb3_prmorl.version import __version__
 
-__all__ = ["MOSB_KINDS", "ScalarRewardRecorder", "StopAtReturn", "collect_mosb", "collect_mosb_datasets"]
+__all__ = ["MOSB_KINDS", "SACRecipe", "ScalarRewardRecorder", "StopAtReturn", "collect_mosb", "collect_mosb_datasets"]
 
 #: The dataset kinds :func:`collect_mosb` makes.
 MOSB_KINDS = ("medium", "medium-replay", "medium-expert")
@@ -143,19 +144,50 @@ def _rollout(model: Any, env_id: str, n_steps: int, seed: int, env_kwargs: dict[
     return recorder.take()
 
 
+@dataclass(frozen=True)
+class SACRecipe:
+    """
+    The seeded budget of one MOSB collection: everything that decides which data come out, recorded in the file.
+
+    :param train_timesteps: SAC steps to the medium policy; with ``target_return``, the most it may take
+    :param n_steps: transitions per rolled-out policy
+    :param expert_timesteps: total SAC steps of the expert (``"medium-expert"`` only; ``None``: 5x medium)
+    :param seed: seeds SAC, the rollouts and the evaluations
+    :param target_return: stop the medium training at the first evaluation whose mean scalar return (2 episodes
+        of the stochastic policy, as the data are collected) reaches this, as D4RL stopped at about a third of an
+        expert's return (HalfCheetah medium: about 4,800); ``None`` trains ``train_timesteps``
+    :param eval_every: SAC steps between those evaluations
+    :param sac_kwargs: further arguments of ``stable_baselines3.SAC``
+    :param env_kwargs: arguments of the env
+    """
+
+    train_timesteps: int = 200_000
+    n_steps: int = 1_000_000
+    expert_timesteps: int | None = None
+    seed: int = 0
+    target_return: float | None = None
+    eval_every: int = 10_000
+    sac_kwargs: dict[str, Any] = field(default_factory=dict)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.train_timesteps < 1 or self.n_steps < 1:
+            raise ValueError(f"train_timesteps and n_steps must be >= 1, got {self.train_timesteps}, {self.n_steps}")
+        if self.target_return is not None and self.eval_every < 1:
+            raise ValueError(f"eval_every must be >= 1, got {self.eval_every}")
+
+    @property
+    def expert_budget(self) -> int:
+        """Total SAC steps of the expert: ``expert_timesteps``, or five times the medium budget."""
+        return self.expert_timesteps if self.expert_timesteps is not None else 5 * self.train_timesteps
+
+
 def collect_mosb(
     env_id: str,
     kind: Literal["medium", "medium-replay", "medium-expert"],
     path: str | os.PathLike[str],
-    train_timesteps: int = 200_000,
-    n_steps: int = 1_000_000,
-    expert_timesteps: int | None = None,
-    seed: int = 0,
-    sac_kwargs: dict[str, Any] | None = None,
-    env_kwargs: dict[str, Any] | None = None,
+    recipe: SACRecipe | None = None,
     progress_bar: bool = False,
-    target_return: float | None = None,
-    eval_every: int = 10_000,
 ) -> Path:
     """
     Train SAC on the scalar reward of a ``MOSB-*-v5`` env and write a D4RL-layout file of the chosen kind.
@@ -165,48 +197,19 @@ def collect_mosb(
         (every transition of those ``train_timesteps``, the replay buffer), or ``"medium-expert"`` (``n_steps``
         of the medium policy followed by ``n_steps`` of the same agent trained on to ``expert_timesteps``)
     :param path: the ``.hdf5`` file to write
-    :param train_timesteps: SAC steps to the medium policy; with ``target_return``, the most it may take
-    :param n_steps: transitions per rolled-out policy
-    :param expert_timesteps: total SAC steps of the expert (``"medium-expert"`` only; default 5x medium)
-    :param seed: seeds SAC and the envs
-    :param sac_kwargs: further arguments of ``stable_baselines3.SAC``
-    :param env_kwargs: arguments of the env
+    :param recipe: the SAC budget and seeds (``None``: :class:`SACRecipe`'s defaults)
     :param progress_bar: show SAC's progress bar
-    :param target_return: stop the medium training at the first evaluation whose mean scalar return (2 episodes
-        of the stochastic policy, as the data are collected) reaches this, as D4RL stopped at about a third of an
-        expert's return (HalfCheetah medium: about 4,800); ``None`` trains ``train_timesteps``
-    :param eval_every: SAC steps between those evaluations
     :return: the path written
     """
-    written = _collect(
-        env_id,
-        {kind: Path(path)},
-        train_timesteps,
-        n_steps,
-        expert_timesteps,
-        seed,
-        sac_kwargs,
-        env_kwargs,
-        progress_bar,
-        target_return,
-        eval_every,
-    )
-    return written[kind]
+    return _collect(env_id, {kind: Path(path)}, recipe or SACRecipe(), progress_bar)[kind]
 
 
 def collect_mosb_datasets(
     env_id: str,
     folder: str | os.PathLike[str],
     kinds: tuple[str, ...] = MOSB_KINDS,
-    train_timesteps: int = 200_000,
-    n_steps: int = 1_000_000,
-    expert_timesteps: int | None = None,
-    seed: int = 0,
-    sac_kwargs: dict[str, Any] | None = None,
-    env_kwargs: dict[str, Any] | None = None,
+    recipe: SACRecipe | None = None,
     progress_bar: bool = False,
-    target_return: float | None = None,
-    eval_every: int = 10_000,
 ) -> dict[str, Path]:
     """
     Several kinds from one SAC agent, as D4RL made them: the medium-replay buffer is the one that led to the
@@ -215,75 +218,43 @@ def collect_mosb_datasets(
     :param env_id: e.g. ``"MOSB-HalfCheetah-v5"``
     :param folder: where to write the files
     :param kinds: any of :data:`MOSB_KINDS`
-    :param train_timesteps: see :func:`collect_mosb`
-    :param n_steps: see :func:`collect_mosb`
-    :param expert_timesteps: see :func:`collect_mosb`
-    :param seed: see :func:`collect_mosb`
-    :param sac_kwargs: see :func:`collect_mosb`
-    :param env_kwargs: see :func:`collect_mosb`
+    :param recipe: see :func:`collect_mosb`
     :param progress_bar: see :func:`collect_mosb`
-    :param target_return: see :func:`collect_mosb`
-    :param eval_every: see :func:`collect_mosb`
     :return: the path written for each kind
     """
     paths = {kind: Path(folder) / f"{env_id}_{kind}.hdf5" for kind in kinds}
-    return _collect(
-        env_id,
-        paths,
-        train_timesteps,
-        n_steps,
-        expert_timesteps,
-        seed,
-        sac_kwargs,
-        env_kwargs,
-        progress_bar,
-        target_return,
-        eval_every,
-    )
+    return _collect(env_id, paths, recipe or SACRecipe(), progress_bar)
 
 
-def _collect(
-    env_id: str,
-    paths: dict[str, Path],
-    train_timesteps: int,
-    n_steps: int,
-    expert_timesteps: int | None,
-    seed: int,
-    sac_kwargs: dict[str, Any] | None,
-    env_kwargs: dict[str, Any] | None,
-    progress_bar: bool,
-    target_return: float | None,
-    eval_every: int,
-) -> dict[str, Path]:
+def _collect(env_id: str, paths: dict[str, Path], recipe: SACRecipe, progress_bar: bool) -> dict[str, Path]:
     from stable_baselines3 import SAC
 
     unknown = [kind for kind in paths if kind not in MOSB_KINDS]
     if unknown or not paths:
         raise ValueError(f"kinds must be among {MOSB_KINDS}, got {list(paths)}")
-    env_kwargs = dict(env_kwargs or {})
-    expert_timesteps = expert_timesteps if expert_timesteps is not None else 5 * train_timesteps
-    if target_return is not None and eval_every < 1:
-        raise ValueError(f"eval_every must be >= 1, got {eval_every}")
-    if "medium-expert" in paths and expert_timesteps <= train_timesteps:
-        raise ValueError(f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({train_timesteps})")
+    env_kwargs, seed, expert_timesteps = recipe.env_kwargs, recipe.seed, recipe.expert_budget
+    if "medium-expert" in paths and expert_timesteps <= recipe.train_timesteps:
+        raise ValueError(
+            f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({recipe.train_timesteps})"
+        )
     started = time.time()
     training = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     training.reset(seed=seed)
-    model = SAC("MlpPolicy", training, seed=seed, verbose=0, **(sac_kwargs or {}))
+    model = SAC("MlpPolicy", training, seed=seed, verbose=0, **recipe.sac_kwargs)
     stop = None
-    if target_return is not None:
-        stop = StopAtReturn(make_env(env_id, **env_kwargs), target_return, eval_every, seed + 3)
-    model.learn(total_timesteps=train_timesteps, progress_bar=progress_bar, callback=stop)
+    if recipe.target_return is not None:
+        stop = StopAtReturn(make_env(env_id, **env_kwargs), recipe.target_return, recipe.eval_every, seed + 3)
+    model.learn(total_timesteps=recipe.train_timesteps, progress_bar=progress_bar, callback=stop)
     medium_timesteps = model.num_timesteps
     data: dict[str, dict[str, np.ndarray]] = {}
     if "medium-replay" in paths:
         data["medium-replay"] = training.take()
     if "medium" in paths or "medium-expert" in paths:
-        data["medium"] = _rollout(model, env_id, n_steps, seed + 1, env_kwargs)
+        data["medium"] = _rollout(model, env_id, recipe.n_steps, seed + 1, env_kwargs)
     if "medium-expert" in paths:
         training.recording = False  # the expert's training transitions are not part of the data
         model.learn(total_timesteps=expert_timesteps - medium_timesteps, reset_num_timesteps=False)
-        expert = _rollout(model, env_id, n_steps, seed + 2, env_kwargs)
+        expert = _rollout(model, env_id, recipe.n_steps, seed + 2, env_kwargs)
         data["medium-expert"] = {key: np.concatenate((data["medium"][key], expert[key])) for key in expert}
     training.close()
     written = {}
@@ -295,13 +266,15 @@ def _collect(
             "kind": kind,
             "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
             "train_timesteps": medium_timesteps,
-            "train_timesteps_cap": train_timesteps,
-            "target_return": target_return,
+            "train_timesteps_cap": recipe.train_timesteps,
+            "target_return": recipe.target_return,
+            "eval_every": recipe.eval_every,
             "evaluations": stop.history if stop is not None else [],
             "expert_timesteps": expert_timesteps if kind == "medium-expert" else None,
-            "n_steps": n_steps,
+            "n_steps": recipe.n_steps,
             "seed": seed,
-            "sac_kwargs": {key: repr(value) for key, value in (sac_kwargs or {}).items()},
+            "sac_kwargs": {key: repr(value) for key, value in recipe.sac_kwargs.items()},
+            "env_kwargs": {key: repr(value) for key, value in env_kwargs.items()},
             "collection_seconds": round(time.time() - started, 2),
             "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
             "library_version": __version__,

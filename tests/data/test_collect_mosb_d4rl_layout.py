@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import h5py
 import numpy as np
+import pytest
 
 from sb3_prmorl.data.d4rl import D4RL_KEYS, load_d4rl
-from sb3_prmorl.data.mosb import collect_mosb, collect_mosb_datasets
+from sb3_prmorl.data.mosb import SACRecipe, collect_mosb, collect_mosb_datasets
 
 TINY_SAC = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [32, 32]}}
 
@@ -29,7 +30,9 @@ def _check(path, env_id, n_rows):
 
 def test_all_kinds_from_one_agent(tmp_path):
     paths = collect_mosb_datasets(
-        "MOSB-HalfCheetah-v5", tmp_path, train_timesteps=150, n_steps=120, expert_timesteps=200, sac_kwargs=TINY_SAC
+        "MOSB-HalfCheetah-v5",
+        tmp_path,
+        recipe=SACRecipe(train_timesteps=150, n_steps=120, expert_timesteps=200, sac_kwargs=TINY_SAC),
     )
     assert sorted(paths) == ["medium", "medium-expert", "medium-replay"]
     medium = _check(paths["medium"], "MOSB-HalfCheetah-v5", 120)
@@ -45,7 +48,7 @@ def test_all_kinds_from_one_agent(tmp_path):
 def test_medium_replay_is_the_training_buffer(tmp_path):
     # Hopper falls over under an untrained SAC, so the buffer holds true terminals.
     path = collect_mosb(
-        "MOSB-Hopper-v5", "medium-replay", tmp_path / "d.hdf5", train_timesteps=200, sac_kwargs=TINY_SAC
+        "MOSB-Hopper-v5", "medium-replay", tmp_path / "d.hdf5", SACRecipe(train_timesteps=200, sac_kwargs=TINY_SAC)
     )
     dataset = _check(path, "MOSB-Hopper-v5", 200)
     assert dataset.terminals.sum() >= 2
@@ -57,16 +60,27 @@ def test_medium_training_stops_at_the_target_return(tmp_path):
         "MOSB-HalfCheetah-v5",
         "medium-replay",
         tmp_path / "d.hdf5",
-        train_timesteps=400,
-        sac_kwargs=TINY_SAC,
-        env_kwargs={"max_episode_steps": 20},
-        target_return=-np.inf,
-        eval_every=150,
+        SACRecipe(
+            train_timesteps=400,
+            sac_kwargs=TINY_SAC,
+            env_kwargs={"max_episode_steps": 20},
+            target_return=-np.inf,
+            eval_every=150,
+        ),
     )
     dataset = _check(path, "MOSB-HalfCheetah-v5", 150)
     metadata = dataset.metadata["file_metadata"]
     assert metadata["train_timesteps"] == 150 and metadata["train_timesteps_cap"] == 400
     assert [row["timesteps"] for row in metadata["evaluations"]] == [150]
+    assert metadata["eval_every"] == 150 and metadata["env_kwargs"] == {"max_episode_steps": "20"}
+
+
+def test_recipe_refuses_bad_budgets():
+    with pytest.raises(ValueError, match="train_timesteps and n_steps"):
+        SACRecipe(train_timesteps=0)
+    with pytest.raises(ValueError, match="eval_every"):
+        SACRecipe(target_return=100.0, eval_every=0)
+    assert SACRecipe(train_timesteps=10).expert_budget == 50
 
 
 def test_three_objective_hopper_data_train_adapt_and_evaluate(tmp_path):
@@ -75,7 +89,7 @@ def test_three_objective_hopper_data_train_adapt_and_evaluate(tmp_path):
     from tests._core_helpers import small_policy_kwargs
 
     path = collect_mosb(
-        "MO-Hopper-3obj-v5", "medium-replay", tmp_path / "h.hdf5", train_timesteps=300, sac_kwargs=TINY_SAC
+        "MO-Hopper-3obj-v5", "medium-replay", tmp_path / "h.hdf5", SACRecipe(train_timesteps=300, sac_kwargs=TINY_SAC)
     )
     dataset = load_d4rl(path)
     with h5py.File(path) as file:
