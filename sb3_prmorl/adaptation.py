@@ -10,6 +10,7 @@ score-function gradient of the expected utility, and its mean is kept. The resul
 from __future__ import annotations
 
 import math
+from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -28,7 +29,19 @@ from sb3_prmorl.rollout import (
 )
 
 # BCWeightTable is re-exported: it lived here before it had a module of its own (tests and scripts import it here).
-__all__ = ["METHODS", "BCWeightTable", "adapt_bc_weights", "sample_truncated_normal", "truncated_normal_log_prob"]
+__all__ = [
+    "METHODS",
+    "AdaptationRollouts",
+    "BCWeightTable",
+    "GradientAdaptation",
+    "OracleAdaptation",
+    "adapt_bc_weights",
+    "adapt_gradient",
+    "adapt_oracle",
+    "fixed_bc_weights",
+    "sample_truncated_normal",
+    "truncated_normal_log_prob",
+]
 
 #: The adaptation methods of :func:`adapt_bc_weights`.
 METHODS = ("gradient", "oracle", "fixed")
@@ -93,39 +106,199 @@ def _normalised_advantages(utilities: np.ndarray, eps: float = 1e-8) -> np.ndarr
     return centred / (utilities.std(axis=1, keepdims=True) + eps)
 
 
+# --- settings ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GradientAdaptation:
+    """
+    Settings of the paper's Algorithm 2 (:func:`adapt_gradient`).
+
+    :param n_iterations: iterations N (3 in the paper)
+    :param n_trajectories: trajectories K per preference and iteration (10 in the paper)
+    :param learning_rate: Adam learning rate on ``(mu, log sigma)``
+    :param init_mean: initial ``mu``; ``None`` is the model's default weight
+    :param init_std: initial ``sigma``
+    :param n_updates: Adam steps per iteration
+    :param ratio_clip: clip the importance ratio to ``1 +- ratio_clip`` as PPO does; ``None`` leaves it
+        unclipped, as the authors' code does
+    :param std_bounds: ``sigma`` is kept within these bounds
+    """
+
+    n_iterations: int = 3
+    n_trajectories: int = 10
+    learning_rate: float = 0.01
+    init_mean: float | None = None
+    init_std: float = 0.2
+    n_updates: int = 20
+    ratio_clip: float | None = 0.2
+    std_bounds: tuple[float, float] = (0.01, 1.0)
+
+    def __post_init__(self) -> None:
+        if self.ratio_clip is not None and not 0.0 < self.ratio_clip < 1.0:
+            raise ValueError(f"ratio_clip must lie in (0, 1) or be None, got {self.ratio_clip}")
+        if self.n_iterations < 1 or self.n_trajectories < 2 or self.n_updates < 1:
+            raise ValueError(
+                "need n_iterations >= 1, n_trajectories >= 2 (the mean baseline needs two) and n_updates >= 1, "
+                f"got {self.n_iterations}, {self.n_trajectories} and {self.n_updates}"
+            )
+        min_std, max_std = self.std_bounds
+        if not 0.0 < min_std <= self.init_std <= max_std:
+            raise ValueError(
+                f"need 0 < std_bounds[0] <= init_std <= std_bounds[1], got {self.init_std} and {self.std_bounds}"
+            )
+
+
+@dataclass(frozen=True)
+class OracleAdaptation:
+    """
+    Settings of the oracle (:func:`adapt_oracle`): the best of a grid of weights, each run at every preference.
+
+    :param grid_size: number of equidistant candidate weights in ``[w_bc_min, 1]``
+    :param n_episodes: episodes per preference and candidate
+    """
+
+    grid_size: int = 20
+    n_episodes: int = 5
+
+    def __post_init__(self) -> None:
+        if self.grid_size < 1 or self.n_episodes < 1:
+            raise ValueError(
+                f"oracle_grid_size and oracle_episodes must be >= 1, got {self.grid_size} and {self.n_episodes}"
+            )
+
+
+@dataclass(frozen=True)
+class AdaptationRollouts:
+    """
+    How the adaptation's episodes run (:func:`sb3_prmorl.rollout.rollout_preferences`).
+
+    :param deterministic: act deterministically
+    :param max_steps: cut episodes after this many steps (``None``: the env's own limit)
+    :param env_kwargs: keyword arguments for the env
+    :param backend: the rollout backend (see :func:`sb3_prmorl.rollout.run_episodes`)
+    :param progress_bar: show a progress bar over each rollout's time steps
+    :param max_batch_episodes: the most episodes stepped together (each MuJoCo env holds about 1 MB; the
+        oracle's default 101 x 20 x 5 episodes then run in 5 batches); ``None``: all of them
+    """
+
+    deterministic: bool = True
+    max_steps: int | None = None
+    env_kwargs: dict[str, Any] | None = None
+    backend: str = "auto"
+    progress_bar: bool = False
+    max_batch_episodes: int | None = MAX_BATCH_EPISODES
+
+
+#: The flat keyword of :func:`adapt_bc_weights` for each oracle setting.
+_ORACLE_KEYWORDS = {"oracle_grid_size": "grid_size", "oracle_episodes": "n_episodes"}
+
+
+def _target_preferences(model: PreferencePolicy, preferences: np.ndarray | list[float] | None) -> np.ndarray:
+    """The checked target preferences (``None``: the evaluation grid) of a model with a w_bc input."""
+    if not takes_bc_weights(model):
+        raise ValueError(f"{type(model).__name__} has no behaviour-cloning weight input to adapt")
+    n_objectives = int(model.n_objectives)
+    return check_preferences(evaluation_preferences(n_objectives) if preferences is None else preferences, n_objectives)
+
+
+def _weight_range(model: PreferencePolicy) -> tuple[float, float]:
+    """``[w_bc_min, 1]``, the weights the model was trained for."""
+    low = float(model.bc_weight_min)
+    if not 0.0 <= low < 1.0:
+        raise ValueError(f"model.bc_weight_min must lie in [0, 1), got {low}")
+    return low, 1.0
+
+
+# --- the three methods -------------------------------------------------------------------------------------
+
+
 def adapt_bc_weights(
     model: PreferencePolicy,
     env: str | gym.Env | Any | None,
     preferences: np.ndarray | list[float] | None = None,
-    n_iterations: int = 3,
-    n_trajectories: int = 10,
-    learning_rate: float = 0.01,
-    init_mean: float | None = None,
-    init_std: float = 0.2,
-    seed: int = 0,
     method: str = "gradient",
-    oracle_grid_size: int = 20,
-    oracle_episodes: int = 5,
-    fixed_weight: float | None = None,
-    n_updates: int = 20,
-    ratio_clip: float | None = 0.2,
-    std_bounds: tuple[float, float] = (0.01, 1.0),
-    deterministic: bool = True,
-    max_steps: int | None = None,
-    env_kwargs: dict[str, Any] | None = None,
-    backend: str = "auto",
-    progress_bar: bool = False,
-    max_batch_episodes: int | None = MAX_BATCH_EPISODES,
+    seed: int = 0,
+    **options: Any,
 ) -> BCWeightTable:
     """
-    Adapt the behaviour-cloning weight ``w_bc`` to each target preference (the paper's Algorithm 2).
+    Adapt the behaviour-cloning weight ``w_bc`` to each target preference, the method chosen by name: the
+    flat form of :func:`adapt_gradient` (the paper's Algorithm 2), :func:`adapt_oracle` and
+    :func:`fixed_bc_weights`, which :meth:`sb3_prmorl.PRMORL.adapt_weight` and the CLI use.
 
-    ``method="gradient"`` (the paper): per preference a Gaussian ``N(mu, sigma)`` truncated to
-    ``[w_bc_min, 1]``. Each of ``n_iterations`` iterations draws ``n_trajectories`` weights per preference,
-    runs every preference's trajectories in one batched rollout, scores each by ``w . R(tau)``, and takes
-    ``n_updates`` Adam steps on ``(mu, log sigma)`` of the surrogate ``-mean[min(rho A, clip(rho) A)]``,
-    where ``rho = p(w_bc) / p_old(w_bc)``, ``clip`` bounds it to ``1 +- ratio_clip`` and ``A`` is the utility
-    minus its mean (the baseline) divided by its standard deviation. The first step's gradient is exactly the
+    ``options`` are the fields of the chosen method's settings (:class:`GradientAdaptation`; for the oracle
+    ``oracle_grid_size`` and ``oracle_episodes``; for ``"fixed"`` ``fixed_weight``) and of
+    :class:`AdaptationRollouts` (unused by ``"fixed"``, which runs no episodes).
+
+    :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param preferences: target preferences; ``None`` is the evaluation grid (101 points for 2 objectives)
+    :param method: ``"gradient"``, ``"oracle"`` or ``"fixed"``
+    :param seed: seed of the weight draws and of the episode resets
+    :param options: the settings, by field name
+    :return: the adapted weights, with the settings (and the gradient's per-iteration history) in ``metadata``
+    :raises TypeError: for an option the chosen method does not have
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    rollout_names = {field.name for field in fields(AdaptationRollouts)}
+    rollouts = AdaptationRollouts(**{key: options.pop(key) for key in list(options) if key in rollout_names})
+    if method == "fixed":
+        accepted: set[str] = {"fixed_weight"}
+    elif method == "oracle":
+        accepted = set(_ORACLE_KEYWORDS)
+    else:
+        accepted = {field.name for field in fields(GradientAdaptation)}
+    unknown = sorted(set(options) - accepted)
+    if unknown:
+        raise TypeError(
+            f"adapt_bc_weights(method={method!r}) got options it does not use: {', '.join(unknown)} "
+            f"(it takes {', '.join(sorted(accepted | rollout_names))})"
+        )
+    if method == "fixed":
+        return fixed_bc_weights(model, preferences, options.get("fixed_weight"))
+    if method == "oracle":
+        settings = OracleAdaptation(**{_ORACLE_KEYWORDS[key]: value for key, value in options.items()})
+        return adapt_oracle(model, env, preferences, settings, rollouts, seed)
+    return adapt_gradient(model, env, preferences, GradientAdaptation(**options), rollouts, seed)
+
+
+def fixed_bc_weights(
+    model: PreferencePolicy, preferences: np.ndarray | list[float] | None = None, weight: float | None = None
+) -> BCWeightTable:
+    """
+    One weight at every preference, without rollouts: the baseline the adaptation is measured against.
+
+    :param model: the preference-conditioned model
+    :param preferences: target preferences; ``None`` is the evaluation grid
+    :param weight: the weight; ``None`` is the model's default weight
+    :return: the table
+    """
+    prefs = _target_preferences(model, preferences)
+    _weight_range(model)  # refuses a model whose trained range is broken, as the other methods do
+    value = default_bc_weight(model) if weight is None else float(weight)
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"fixed_weight must lie in [0, 1], got {value}")
+    return BCWeightTable(prefs, np.full(len(prefs), value), {"method": "fixed"})
+
+
+def adapt_gradient(
+    model: PreferencePolicy,
+    env: str | gym.Env | Any | None,
+    preferences: np.ndarray | list[float] | None = None,
+    settings: GradientAdaptation | None = None,
+    rollouts: AdaptationRollouts | None = None,
+    seed: int = 0,
+) -> BCWeightTable:
+    """
+    Adapt the behaviour-cloning weight ``w_bc`` to each target preference by the paper's Algorithm 2.
+
+    Per preference, a Gaussian ``N(mu, sigma)`` truncated to ``[w_bc_min, 1]`` is tuned. Each of
+    ``n_iterations`` iterations draws ``n_trajectories`` weights per preference, runs every preference's
+    trajectories in one batched rollout, scores each by ``w . R(tau)``, and takes ``n_updates`` Adam steps on
+    ``(mu, log sigma)`` of the surrogate ``-mean[min(rho A, clip(rho) A)]``, where
+    ``rho = p(w_bc) / p_old(w_bc)``, ``clip`` bounds it to ``1 +- ratio_clip`` and ``A`` is the utility minus
+    its mean (the baseline) divided by its standard deviation. The first step's gradient is exactly the
     REINFORCE score-function gradient (``rho = 1``); later steps reuse the batch through the importance ratio.
     The score is that of the truncated law, the normaliser's dependence on ``(mu, sigma)`` included. The
     returned weight is ``mu``.
@@ -143,86 +316,29 @@ def adapt_bc_weights(
     0.072 unclipped to 0.032 with the clip. ``mu`` is projected back onto ``[w_bc_min, 1]`` after each step,
     which keeps the returned weight one the policy was trained for.
 
-    ``method="oracle"``: ``oracle_grid_size`` equidistant weights in ``[w_bc_min, 1]``, each run for
-    ``oracle_episodes`` episodes at every preference (in batched rollouts of up to ``max_batch_episodes``
-    episodes, the same reset seeds for every weight of a preference), and the weight with the best mean
-    utility kept. ``method="fixed"``: ``fixed_weight`` (or the model's default) everywhere, without rollouts.
-
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
     :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
     :param preferences: target preferences; ``None`` is the evaluation grid (101 points for 2 objectives)
-    :param n_iterations: iterations N of the gradient method (3 in the paper)
-    :param n_trajectories: trajectories K per preference and iteration (10 in the paper)
-    :param learning_rate: Adam learning rate on ``(mu, log sigma)``
-    :param init_mean: initial ``mu``; ``None`` is the model's default weight
-    :param init_std: initial ``sigma``
+    :param settings: the method's settings (``None``: the paper's, :class:`GradientAdaptation`)
+    :param rollouts: how the episodes run (``None``: :class:`AdaptationRollouts`'s defaults)
     :param seed: seed of the weight draws and of the episode resets
-    :param method: ``"gradient"``, ``"oracle"`` or ``"fixed"``
-    :param oracle_grid_size: number of candidate weights of the oracle
-    :param oracle_episodes: episodes per preference and candidate of the oracle
-    :param fixed_weight: the weight of ``method="fixed"``; ``None`` is the model's default weight
-    :param n_updates: Adam steps per iteration of the gradient method
-    :param ratio_clip: clip the importance ratio to ``1 +- ratio_clip`` as PPO does; ``None`` leaves it
-        unclipped, as the authors' code does
-    :param std_bounds: ``sigma`` is kept within these bounds
-    :param deterministic: act deterministically in the rollouts
-    :param max_steps: cut episodes after this many steps (``None``: the env's own limit)
-    :param env_kwargs: keyword arguments for the env
-    :param backend: the rollout backend (see :func:`sb3_prmorl.rollout.run_episodes`)
-    :param progress_bar: show a progress bar over each rollout's time steps
-    :param max_batch_episodes: the most episodes stepped together (each MuJoCo env holds about 1 MB; the
-        oracle's default 101 x 20 x 5 episodes then run in 5 batches); ``None``: all of them
     :return: the adapted weights, with the settings and per-iteration history in ``metadata``
     """
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if not takes_bc_weights(model):
-        raise ValueError(f"{type(model).__name__} has no behaviour-cloning weight input to adapt")
-    n_objectives = int(model.n_objectives)
-    prefs = check_preferences(
-        evaluation_preferences(n_objectives) if preferences is None else preferences, n_objectives
-    )
-    low, high = float(model.bc_weight_min), 1.0
-    if not 0.0 <= low < high:
-        raise ValueError(f"model.bc_weight_min must lie in [0, 1), got {low}")
-
-    if method == "fixed":
-        weight = default_bc_weight(model) if fixed_weight is None else float(fixed_weight)
-        if not 0.0 <= weight <= 1.0:
-            raise ValueError(f"fixed_weight must lie in [0, 1], got {weight}")
-        return BCWeightTable(prefs, np.full(len(prefs), weight), {"method": "fixed"})
-
-    env_id = resolve_env_id(env, model)
-    rollout_kwargs = dict(
-        deterministic=deterministic,
-        max_steps=max_steps,
-        env_kwargs=env_kwargs,
-        backend=backend,
-        progress_bar=progress_bar,
-        max_batch_episodes=max_batch_episodes,
-    )
-    if method == "oracle":
-        return _oracle(model, env_id, prefs, low, high, oracle_grid_size, oracle_episodes, seed, rollout_kwargs)
-
-    if ratio_clip is not None and not 0.0 < ratio_clip < 1.0:
-        raise ValueError(f"ratio_clip must lie in (0, 1) or be None, got {ratio_clip}")
-    if n_iterations < 1 or n_trajectories < 2 or n_updates < 1:
-        raise ValueError(
-            "need n_iterations >= 1, n_trajectories >= 2 (the mean baseline needs two) and n_updates >= 1, got "
-            f"{n_iterations}, {n_trajectories} and {n_updates}"
-        )
-    min_std, max_std = std_bounds
-    if not 0.0 < min_std <= init_std <= max_std:
-        raise ValueError(f"need 0 < std_bounds[0] <= init_std <= std_bounds[1], got {init_std} and {std_bounds}")
-    start = default_bc_weight(model) if init_mean is None else float(init_mean)
+    settings = settings or GradientAdaptation()
+    rollouts = rollouts or AdaptationRollouts()
+    prefs = _target_preferences(model, preferences)
+    low, high = _weight_range(model)
+    start = default_bc_weight(model) if settings.init_mean is None else float(settings.init_mean)
     if not low <= start <= high:
         raise ValueError(f"init_mean must lie in [bc_weight_min, 1] = [{low}, {high}], got {start}")
-
-    n_prefs = len(prefs)
+    env_id = resolve_env_id(env, model)
+    n_iterations, n_trajectories = settings.n_iterations, settings.n_trajectories
+    min_std, max_std = settings.std_bounds
+    n_prefs, n_objectives = prefs.shape
     mean = th.full((n_prefs,), start, dtype=th.float64, requires_grad=True)
-    log_std = th.full((n_prefs,), math.log(init_std), dtype=th.float64, requires_grad=True)
+    log_std = th.full((n_prefs,), math.log(settings.init_std), dtype=th.float64, requires_grad=True)
     # Adam's moments are per element, so one optimiser over all preferences updates each independently.
-    optimizer = th.optim.Adam([mean, log_std], lr=learning_rate)
+    optimizer = th.optim.Adam([mean, log_std], lr=settings.learning_rate)
     generator = th.Generator().manual_seed(seed)
     seeds = episode_seeds(seed, n_prefs, n_iterations * n_trajectories, ADAPTATION_STREAM)
     history: dict[str, list] = {"mean": [], "std": [], "utility": []}
@@ -238,7 +354,7 @@ def adapt_bc_weights(
             np.repeat(prefs, n_trajectories, axis=0),
             draws.numpy().reshape(-1),
             seeds[:, columns].reshape(-1),
-            **rollout_kwargs,
+            **asdict(rollouts),
         ).returns.reshape(n_prefs, n_trajectories, n_objectives)
         utilities = np.einsum("pko,po->pk", returns, prefs)
         advantages = th.as_tensor(_normalised_advantages(utilities))
@@ -246,14 +362,14 @@ def adapt_bc_weights(
         history["std"].append(log_std.detach().exp().numpy().tolist())
         history["utility"].append(utilities.mean(axis=1).tolist())
 
-        for _ in range(n_updates):
+        for _ in range(settings.n_updates):
             log_prob = truncated_normal_log_prob(draws, mean[:, None], log_std.exp()[:, None], low, high)
             ratio = th.exp(log_prob - old_log_prob)
             # Summed over preferences so each preference's gradient does not shrink with their number.
             surrogate = ratio * advantages
-            if ratio_clip is not None:
+            if settings.ratio_clip is not None:
                 # PPO's pessimistic clip: no gain from moving a draw's probability beyond 1 +- ratio_clip.
-                clipped = ratio.clamp(1.0 - ratio_clip, 1.0 + ratio_clip) * advantages
+                clipped = ratio.clamp(1.0 - settings.ratio_clip, 1.0 + settings.ratio_clip) * advantages
                 surrogate = th.minimum(surrogate, clipped)
             loss = -surrogate.mean(dim=1).sum()
             optimizer.zero_grad()
@@ -267,11 +383,7 @@ def adapt_bc_weights(
     history["std"].append(log_std.detach().exp().numpy().tolist())
     metadata = {
         "method": "gradient",
-        "n_iterations": n_iterations,
-        "n_trajectories": n_trajectories,
-        "learning_rate": learning_rate,
-        "n_updates": n_updates,
-        "ratio_clip": ratio_clip,
+        **asdict(settings),
         "seed": seed,
         "env_id": env_id,
         "history": history,
@@ -279,20 +391,34 @@ def adapt_bc_weights(
     return BCWeightTable(prefs, mean.detach().numpy().clip(low, high), metadata)
 
 
-def _oracle(
+def adapt_oracle(
     model: PreferencePolicy,
-    env_id: str,
-    prefs: np.ndarray,
-    low: float,
-    high: float,
-    grid_size: int,
-    n_episodes: int,
-    seed: int,
-    rollout_kwargs: dict[str, Any],
+    env: str | gym.Env | Any | None,
+    preferences: np.ndarray | list[float] | None = None,
+    settings: OracleAdaptation | None = None,
+    rollouts: AdaptationRollouts | None = None,
+    seed: int = 0,
 ) -> BCWeightTable:
-    """The oracle of :func:`adapt_bc_weights`: the best of a grid of weights, all evaluated in one rollout."""
-    if grid_size < 1 or n_episodes < 1:
-        raise ValueError(f"oracle_grid_size and oracle_episodes must be >= 1, got {grid_size} and {n_episodes}")
+    """
+    The oracle: ``grid_size`` equidistant weights in ``[w_bc_min, 1]``, each run for ``n_episodes`` episodes at
+    every preference (in batched rollouts of up to ``max_batch_episodes`` episodes, the same reset seeds for
+    every weight of a preference), and the weight with the best mean utility kept. It shows how much a perfect
+    adaptation could gain, at ``grid_size x n_episodes`` episodes per preference.
+
+    :param model: the preference-conditioned model
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param preferences: target preferences; ``None`` is the evaluation grid
+    :param settings: the grid (``None``: :class:`OracleAdaptation`'s defaults)
+    :param rollouts: how the episodes run
+    :param seed: seed of the episode resets
+    :return: the best weight per preference, with every candidate's utility in ``metadata``
+    """
+    settings = settings or OracleAdaptation()
+    rollouts = rollouts or AdaptationRollouts()
+    prefs = _target_preferences(model, preferences)
+    low, high = _weight_range(model)
+    env_id = resolve_env_id(env, model)
+    grid_size, n_episodes = settings.grid_size, settings.n_episodes
     n_prefs, n_objectives = prefs.shape
     grid = np.linspace(low, high, grid_size)
     # Rows ordered (preference, candidate, episode); every candidate of a preference sees the same resets.
@@ -303,7 +429,7 @@ def _oracle(
         np.repeat(prefs, grid_size * n_episodes, axis=0),
         np.tile(np.repeat(grid, n_episodes), n_prefs),
         np.repeat(seeds[:, None, :], grid_size, axis=1).reshape(-1),
-        **rollout_kwargs,
+        **asdict(rollouts),
     ).returns.reshape(n_prefs, grid_size, n_episodes, n_objectives)
     utilities = np.einsum("pgeo,po->pg", returns, prefs) / n_episodes
     best = np.argmax(utilities, axis=1)

@@ -189,15 +189,15 @@ def cmd_adapt(args: argparse.Namespace) -> None:
         raise CommandError("the model knows no env id: pass --env")
     assert model.n_objectives is not None
     preferences = evaluation_preferences(model.n_objectives, args.divisions)
+    gradient = {"n_iterations": args.iterations, "n_trajectories": args.trajectories}
     weights = model.adapt_weight(
         env,
         preferences,
-        n_iterations=args.iterations,
-        n_trajectories=args.trajectories,
         method=args.method,
         seed=args.seed,
         max_steps=args.max_steps,
         progress_bar=args.progress,
+        **(gradient if args.method == "gradient" else {}),
     )
     output = args.output or args.model
     model.save(output)
@@ -325,8 +325,8 @@ def build_parser() -> argparse.ArgumentParser:
     adapt.add_argument("model", help="model .zip")
     adapt.add_argument("--env")
     adapt.add_argument("--method", choices=["gradient", "oracle"], default="gradient")
-    adapt.add_argument("--iterations", type=int, default=3)
-    adapt.add_argument("--trajectories", type=int, default=10)
+    adapt.add_argument("--iterations", type=int, default=3, help="iterations N of the gradient method")
+    adapt.add_argument("--trajectories", type=int, default=10, help="trajectories K per preference (gradient)")
     adapt.add_argument("--divisions", type=int)
     adapt.add_argument("--max-steps", type=int)
     adapt.add_argument("--seed", type=int, default=0)

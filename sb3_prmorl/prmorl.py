@@ -396,8 +396,8 @@ class PRMORL(OfflineMOAlgorithm):
         self,
         env: GymEnv | str | None = None,
         preference: np.ndarray | list[float] | None = None,
-        n_iterations: int = 3,
-        n_trajectories: int = 10,
+        n_iterations: int | None = None,
+        n_trajectories: int | None = None,
         method: str = "gradient",
         **kwargs: Any,
     ) -> np.ndarray:
@@ -411,19 +411,21 @@ class PRMORL(OfflineMOAlgorithm):
 
         :param env: an env id or env; ``None`` uses the model's env, else the dataset's env id
         :param preference: one preference or one per row; ``None`` is the evaluation grid (101 for 2 objectives)
-        :param n_iterations: iterations N (3 in the paper)
-        :param n_trajectories: trajectories K per preference and iteration (10 in the paper)
+        :param n_iterations: iterations N of the gradient method (``None``: 3, the paper's)
+        :param n_trajectories: trajectories K per preference and iteration (``None``: 10, the paper's)
         :param method: ``"gradient"`` (Algorithm 2), ``"oracle"`` (a grid of 20 weights, the best kept) or
             ``"fixed"`` (``fixed_weight=...`` everywhere)
-        :param kwargs: further arguments of :func:`sb3_prmorl.adaptation.adapt_bc_weights`
+        :param kwargs: further options of :func:`sb3_prmorl.adaptation.adapt_bc_weights` (``seed``, the method's
+            settings, the rollout settings)
         :return: the adapted w_bc, one per preference
         """
+        for name, value in (("n_iterations", n_iterations), ("n_trajectories", n_trajectories)):
+            if value is not None:
+                kwargs[name] = value
         table = adapt_bc_weights(
             self,
             self.env if env is None and self.env is not None else env,
             preference,
-            n_iterations=n_iterations,
-            n_trajectories=n_trajectories,
             method=method,
             **kwargs,
         )
