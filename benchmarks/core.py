@@ -9,6 +9,7 @@ The benchmark core: what the experiments in ``benchmarks/`` share, so that each 
 - :data:`DATASETS` is the dataset registry: the regenerated D4MORL-style sets, their preference-gap variants
   (:func:`sb3_prmorl.data.preference_gap_variant`) and the MOSB-style single-preference sets
   (:func:`sb3_prmorl.data.mosb.collect_mosb_datasets`), each with its env, Hv unit and the paper's values.
+- :func:`run_cells` runs cells in this process or as Ray tasks on a cluster (``--ray``), storing only here.
 - :func:`add_thread_option` is the one ``--threads`` option, and :class:`Timer` the one timer.
 """
 
@@ -22,7 +23,7 @@ import shlex
 import subprocess
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -123,6 +124,72 @@ class CellStore:
     def cells(self) -> list[dict[str, Any]]:
         """Every stored cell, by file name."""
         return [json.loads(path.read_text()) for path in sorted(self.folder.glob("*.json"))]
+
+
+#: How often Ray runs a cell's task again after its worker process or node died (not after an error it raised).
+RAY_MAX_RETRIES = 3
+
+
+def run_cells(
+    tasks: Sequence[Any],
+    datasets: dict[str, MODataset],
+    runner: Callable[[Any, MODataset], dict[str, Any]],
+    on_result: Callable[[Any, dict[str, Any]], None],
+    ray_address: str | None = None,
+    modules: Sequence[str] = (),
+) -> None:
+    """
+    Run cells in this process, one after the other, or as Ray tasks on a cluster, and hand each result over.
+
+    The rule that keeps a cell written once and whole however often its task ran: a task returns its result and
+    writes nothing; only this process (``on_result``) stores. A task lost to a dead worker process or node is
+    run again (:data:`RAY_MAX_RETRIES` times at most); one that raises is not, and the sweep fails after the
+    other cells are handed over.
+
+    :param tasks: picklable cells, each with ``name``, ``dataset`` (a key of ``datasets``) and ``threads`` (the
+        CPUs its Ray task reserves)
+    :param datasets: the training data by name (each put once in Ray's object store)
+    :param runner: ``(task, dataset) -> result``; on Ray it runs in the worker
+    :param on_result: ``(task, result)``, in this process, as each result arrives
+    :param ray_address: a Ray cluster (``"auto"``, ``"host:port"``, ``"ray://host:10001"``) or ``"local"`` (a
+        Ray started for this run); ``None``: in this process
+    :param modules: the benchmark modules the runner lives in, shipped to the workers by value (workers need
+        ``sb3_prmorl``, not ``benchmarks/``)
+    :raises SystemExit: Ray is missing, or a task raised or ran out of retries
+    """
+    if ray_address is None:
+        for index, task in enumerate(tasks):
+            print(f"[{index + 1}/{len(tasks)}] {task.name} ...", flush=True)
+            on_result(task, runner(task, datasets[task.dataset]))
+        return
+    try:
+        import ray
+    except ImportError as error:
+        raise SystemExit("--ray needs Ray: pip install 'sb3-prmorl[ray]'") from error
+    failed = []
+    ray.init(address=ray_address)
+    try:
+        for module in (__name__, *modules):
+            if module != "__main__":
+                ray.cloudpickle.register_pickle_by_value(sys.modules[module])
+        # retry_exceptions=False: a dead worker or node is retried, an error the cell raised is not.
+        remote = ray.remote(max_retries=RAY_MAX_RETRIES, retry_exceptions=False)(runner)
+        refs = {name: ray.put(datasets[name]) for name in {task.dataset for task in tasks}}
+        running = {remote.options(num_cpus=task.threads).remote(task, refs[task.dataset]): task for task in tasks}
+        while running:
+            (ready,), _ = ray.wait(list(running), num_returns=1)
+            task = running.pop(ready)
+            try:
+                result = ray.get(ready)
+            except ray.exceptions.RayError as error:
+                print(f"  {task.name} failed: {error}", flush=True)
+                failed.append(task.name)
+                continue
+            on_result(task, result)
+    finally:
+        ray.shutdown()
+    if failed:
+        raise SystemExit(f"{len(failed)} cell(s) failed: {', '.join(failed)}")
 
 
 # --- methods --------------------------------------------------------------------------------------------------

@@ -30,8 +30,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import CellStore, Timer, add_thread_option, front_metrics, provenance
-from d4morl_benchmark import d4morl_model_kwargs
+from core import DATASETS, CellStore, Timer, add_thread_option, front_metrics, model_kwargs, provenance
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl.cli import behaviour_row
@@ -70,7 +69,7 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
         cell = new_cell(seed, args, model.num_timesteps, model_from=str(model_path), train_seconds=None)
     else:
-        kwargs = d4morl_model_kwargs("diffusion", "halfcheetah-amateur", args.candidates)
+        kwargs = model_kwargs("diffusion", DATASETS["halfcheetah-amateur"], args.candidates)
         with Timer() as timer:
             model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
             model.learn(args.steps)

@@ -43,6 +43,7 @@ from __future__ import annotations
 import argparse
 import os
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +60,7 @@ from core import (
     model_kwargs,
     provenance,
     require_clean_tree,
+    run_cells,
     utc_now,
 )
 
@@ -86,85 +88,195 @@ def grid_subset(n_objectives: int, n_preferences: int | None) -> np.ndarray:
     return preferences[np.linspace(0, len(preferences) - 1, n_preferences).round().astype(int)]
 
 
+@dataclass(frozen=True)
+class Protocol:
+    """
+    How a cell trains and evaluates, besides its method and data (picklable: it travels to Ray workers).
+
+    :param checkpoints: gradient steps at which to evaluate, ascending
+    :param episodes: episodes per preference
+    :param preferences: evenly spaced preferences of the grid (``None``: all of it)
+    :param adapt: PRMORL: evaluate again after weight adaptation
+    :param intermediate_adapt_preferences: preferences adapted at intermediate checkpoints
+    :param diffusion_candidates: actions the Diffusion policy samples per state at intermediate checkpoints
+    :param diffusion_final_candidates: the same at the last checkpoint
+    :param threads: torch threads (and the CPUs a Ray task reserves)
+    :param max_steps: cut episodes after this many steps (smoke runs only; ``None``: the env's limit)
+    """
+
+    checkpoints: tuple[int, ...] = DEFAULT_CHECKPOINTS
+    episodes: int = 5
+    preferences: int | None = None
+    adapt: bool = True
+    intermediate_adapt_preferences: int = 21
+    diffusion_candidates: int = 5
+    diffusion_final_candidates: int = 50
+    threads: int = 1
+    max_steps: int | None = None
+
+
+@dataclass(frozen=True)
+class CellTask:
+    """
+    One cell: a (dataset, method, seed) trained through the protocol's checkpoints.
+
+    :param name: the cell's file stem
+    :param dataset: the dataset's name
+    :param method: a key of the method registry
+    :param seed: seed of training, evaluation and adaptation
+    :param env_id: the env evaluated in
+    :param model_kwargs: constructor arguments (:func:`core.model_kwargs`)
+    :param protocol: checkpoints and evaluation
+    """
+
+    name: str
+    dataset: str
+    method: str
+    seed: int
+    env_id: str
+    model_kwargs: dict[str, Any]
+    protocol: Protocol
+
+    @property
+    def threads(self) -> int:
+        """The CPUs its Ray task reserves."""
+        return self.protocol.threads
+
+    def is_complete(self, cell: dict[str, Any] | None) -> bool:
+        """Whether a stored cell has every checkpoint of the protocol."""
+        done = {point["step"] for point in (cell or {}).get("checkpoints", [])}
+        return done >= set(self.protocol.checkpoints)
+
+
 def evaluate_checkpoint(
-    model: Any, env_id: str, seed: int, final: bool, args: argparse.Namespace
+    model: Any, env_id: str, seed: int, final: bool, protocol: Protocol
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
-    preferences = grid_subset(model.n_objectives, args.preferences)
-    protocol: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed}
+    preferences = grid_subset(model.n_objectives, protocol.preferences)
+    record: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": protocol.episodes, "seed": seed}
+    if protocol.max_steps is not None:
+        record["max_steps"] = protocol.max_steps
     fronts: dict[str, Any] = {}
+    rollouts = {"max_steps": protocol.max_steps}
 
     def front(**kwargs: Any) -> dict[str, Any]:
         with Timer() as timer:
-            result = evaluate_pareto_front(model, env_id, preferences, n_episodes=args.episodes, seed=seed, **kwargs)
+            result = evaluate_pareto_front(
+                model, env_id, preferences, n_episodes=protocol.episodes, seed=seed, **rollouts, **kwargs
+            )
         return {**front_metrics(result), "seconds": timer.seconds}
 
     if not isinstance(model, PRMORL):
         fronts["front"] = front()
-        return fronts, protocol
+        return fronts, record
     if model.policy_class.__name__ == "DiffusionPolicy":
-        model.policy.n_action_candidates = args.diffusion_final_candidates if final else args.diffusion_candidates
-        protocol["n_action_candidates"] = model.policy.n_action_candidates
+        model.policy.n_action_candidates = (
+            protocol.diffusion_final_candidates if final else protocol.diffusion_candidates
+        )
+        record["n_action_candidates"] = model.policy.n_action_candidates
     fronts["fixed"] = front(bc_weight=model.default_bc_weight)
-    if args.no_adapt:
-        return fronts, protocol
+    if not protocol.adapt:
+        return fronts, record
     adapt_at = preferences
-    if not final and args.intermediate_adapt_preferences < len(preferences):
-        adapt_at = preferences[np.linspace(0, len(preferences) - 1, args.intermediate_adapt_preferences).round()
+    if not final and protocol.intermediate_adapt_preferences < len(preferences):
+        adapt_at = preferences[np.linspace(0, len(preferences) - 1, protocol.intermediate_adapt_preferences).round()
                                .astype(int)]  # fmt: skip
     with Timer() as timer:
         model.bc_weights = None  # adapt afresh: an earlier checkpoint's weights belong to another policy
-        model.adapt_weight(env_id, adapt_at, seed=seed + 1)
-    protocol.update(adapt_preferences=len(adapt_at), adapt_seconds=timer.seconds)
+        model.adapt_weight(env_id, adapt_at, seed=seed + 1, **rollouts)
+    record.update(adapt_preferences=len(adapt_at), adapt_seconds=timer.seconds)
     fronts["adapted"] = front()
     fronts["adapted"]["bc_weights"] = model.bc_weights_for(preferences).round(4).tolist()
-    return fronts, protocol
+    return fronts, record
 
 
-def run_cell(
-    name: str, dataset_name: str, method: str, seed: int, dataset: MODataset, args: argparse.Namespace
-) -> None:
-    """Train one cell checkpoint by checkpoint, writing its JSON (and model) after each."""
-    data, spec = DATASETS[dataset_name], METHODS[method]
-    store, model_path = CellStore(args.out / "cells"), args.cache / f"{name}.zip"
-    kwargs = model_kwargs(method, data, args.diffusion_candidates)
-    cell: dict[str, Any] = store.load(name) or {}
-    done = [c["step"] for c in cell.get("checkpoints", [])]
-    todo = [step for step in args.checkpoints if step not in done and step > max(done, default=0)]
-    if not todo:
-        return
-    if done and not model_path.exists():
-        raise SystemExit(
-            f"{store.path(name)} has checkpoints but its model {model_path} is gone: delete the cell to rerun it"
-        )
-    th.set_num_threads(args.threads)
-    if done:
-        model = spec.model_class.load(model_path, dataset=dataset, device="cpu")
-        cell.setdefault("resumed_at", []).append(max(done))
+def train_cell(
+    task: CellTask,
+    dataset: MODataset,
+    resume: tuple[dict[str, Any], Any] | None = None,
+    on_checkpoint: Callable[[dict[str, Any], Any], None] | None = None,
+) -> dict[str, Any]:
+    """
+    Train one cell through its checkpoints, evaluating at each; returns the cell (what its JSON holds).
+
+    :param task: the cell
+    :param dataset: its training data
+    :param resume: a stored cell and its model, to go on from their last checkpoint
+    :param on_checkpoint: ``(cell, model)`` after each checkpoint (to store both)
+    """
+    spec, protocol = METHODS[task.method], task.protocol
+    th.set_num_threads(protocol.threads)
+    if resume is not None:
+        cell, model = resume
+        cell.setdefault("resumed_at", []).append(model.num_timesteps)
     else:
-        model = spec.model_class(spec.policy, dataset=dataset, seed=seed, device="cpu", **kwargs)
+        model = spec.model_class(spec.policy, dataset=dataset, seed=task.seed, device="cpu", **task.model_kwargs)
         cell = {
-            "cell": name, "dataset": dataset_name, "method": method, "label": spec.label, "seed": seed,
-            "policy": spec.policy, "model_kwargs": kwargs, "n_trajectories": dataset.n_trajectories,
-            "env_id": data.env_id, **provenance(), "checkpoints": [], "train_seconds": 0.0,
+            "cell": task.name, "dataset": task.dataset, "method": task.method, "label": spec.label, "seed": task.seed,
+            "policy": spec.policy, "model_kwargs": task.model_kwargs, "n_trajectories": dataset.n_trajectories,
+            "env_id": task.env_id, **provenance(), "checkpoints": [], "train_seconds": 0.0,
         }  # fmt: skip
         if cell["code"]["library_changes"]:
             cell["code"]["allowed_dirty"] = True
-    for step in todo:
+    done = [point["step"] for point in cell["checkpoints"]]
+    for step in (step for step in protocol.checkpoints if step > max(done, default=0)):
         load, timer = os.getloadavg()[0], Timer()
         with timer:
             model.learn(step - model.num_timesteps, reset_num_timesteps=False)
         cell["train_seconds"] += timer.seconds
-        final = step == max(args.checkpoints)
-        fronts, protocol = evaluate_checkpoint(model, data.env_id, seed, final, args)
+        final = step == max(protocol.checkpoints)
+        fronts, record = evaluate_checkpoint(model, task.env_id, task.seed, final, protocol)
         cell["checkpoints"].append(
             {"step": step, "train_seconds": cell["train_seconds"], "load_average": load, "final_protocol": final,
-             "protocol": protocol, **fronts, "finished_utc": utc_now()}
+             "protocol": record, **fronts, "finished_utc": utc_now()}
         )  # fmt: skip
-        model.save(model_path)
-        store.save(name, cell)
+        if on_checkpoint is not None:
+            on_checkpoint(cell, model)
         summary = ", ".join(f"{variant} Hv {front['hypervolume']:.4g}" for variant, front in fronts.items())
-        print(f"  {name} @ {step}: {summary} (train {cell['train_seconds']:.0f} s)", flush=True)
+        print(f"  {task.name} @ {step}: {summary} (train {cell['train_seconds']:.0f} s)", flush=True)
+    return cell
+
+
+def run_resumable(task: CellTask, dataset: MODataset, store: CellStore, cache: Path) -> dict[str, Any]:
+    """
+    :func:`train_cell` in this process, storing the cell and its model (``<cache>/<cell>.zip``) after every
+    checkpoint, and going on from the last stored one.
+    """
+    model_path = cache / f"{task.name}.zip"
+    cell = store.load(task.name)
+    resume = None
+    if cell and cell.get("checkpoints"):
+        if not model_path.exists():
+            raise SystemExit(
+                f"{store.path(task.name)} has checkpoints but its model {model_path} is gone: delete the cell to "
+                "rerun it"
+            )
+        resume = (cell, METHODS[task.method].model_class.load(model_path, dataset=dataset, device="cpu"))
+
+    def save(cell: dict[str, Any], model: Any) -> None:
+        model.save(model_path)
+        store.save(task.name, cell)
+
+    return train_cell(task, dataset, resume, save)
+
+
+def run_on_cluster(tasks: Sequence[CellTask], datasets: dict[str, MODataset], store: CellStore, address: str) -> None:
+    """
+    Each incomplete cell as one Ray task, run whole (a cell cut off here or on a dead worker starts afresh; no
+    model is cached), and stored here when it returns: a complete cell already stored (by another sweep, or by a
+    retry's twin) is kept as it is.
+    """
+
+    def store_whole(task: CellTask, cell: dict[str, Any]) -> None:
+        stored = store.load(task.name)
+        if task.is_complete(stored):
+            print(f"  {task.name}: stored by another writer meanwhile; kept its file", flush=True)
+        elif stored is None:
+            store.create(task.name, cell)
+        else:
+            store.save(task.name, cell)  # replaces the incomplete cell this sweep ran again whole
+
+    run_cells(tasks, datasets, train_cell, store_whole, address, modules=(__name__,))
 
 
 # --- report ---------------------------------------------------------------------------------------------------
@@ -448,7 +560,14 @@ def main() -> None:
     parser.add_argument("--intermediate-adapt-preferences", type=int, default=21)
     parser.add_argument("--diffusion-candidates", type=int, default=5, help="at intermediate checkpoints")
     parser.add_argument("--diffusion-final-candidates", type=int, default=50, help="at the last checkpoint")
+    parser.add_argument("--max-steps", type=int, help="cut episodes after this many steps (smoke runs only)")
     add_thread_option(parser)
+    parser.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run the cells as Ray tasks (the sb3-prmorl[ray] extra), each reserving --threads CPUs, on the cluster "
+        "whose head is at ADDRESS (host:port, 'auto'; 'local': a Ray started for this run); cells then run whole",
+    )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves"))
     parser.add_argument("--table", type=Path, default=Path("benchmarks/results/d4morl_table.md"), help="the table")
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/learning_curves"), help="model files")
@@ -462,13 +581,39 @@ def main() -> None:
         return
     require_clean_tree(args.allow_dirty)
     args.cache.mkdir(parents=True, exist_ok=True)
-    for dataset_name in args.datasets:
-        dataset = load_named_dataset(dataset_name, args)
-        for method in args.methods:
-            for seed in args.seeds:
-                name = f"{dataset_name}_{method}_s{seed}"
-                print(f"{name} ...", flush=True)
-                run_cell(name, dataset_name, method, seed, dataset, args)
+    protocol = Protocol(
+        checkpoints=tuple(args.checkpoints),
+        episodes=args.episodes,
+        preferences=args.preferences,
+        adapt=not args.no_adapt,
+        intermediate_adapt_preferences=args.intermediate_adapt_preferences,
+        diffusion_candidates=args.diffusion_candidates,
+        diffusion_final_candidates=args.diffusion_final_candidates,
+        threads=args.threads,
+        max_steps=args.max_steps,
+    )
+    store = CellStore(args.out / "cells")
+    datasets = {name: load_named_dataset(name, args) for name in args.datasets}
+    tasks = [
+        CellTask(
+            name=f"{name}_{method}_s{seed}",
+            dataset=name,
+            method=method,
+            seed=seed,
+            env_id=DATASETS[name].env_id,
+            model_kwargs=model_kwargs(method, DATASETS[name], args.diffusion_candidates),
+            protocol=protocol,
+        )
+        for name in args.datasets
+        for method in args.methods
+        for seed in args.seeds
+    ]
+    pending = [task for task in tasks if not task.is_complete(store.load(task.name))]
+    print(f"{len(tasks) - len(pending)} of {len(tasks)} cells complete; {len(pending)} to run", flush=True)
+    if args.ray:
+        run_on_cluster(pending, datasets, store, args.ray)
+    else:
+        run_cells(pending, datasets, lambda task, data: run_resumable(task, data, store, args.cache), lambda *_: None)
     report(args)
 
 

@@ -3,8 +3,8 @@ Check that a sweep of benchmark cells on a Ray cluster of two nodes loses nothin
 a whole node die in the middle of it.
 
 The script starts a Ray head node (1 CPU) and a second node (1 CPU) on this machine with ``ray start``, runs
-tiny cells of ``d4morl_benchmark.py`` (the embedded dataset, a few dozen gradient steps, 1 episode per
-preference) with ``run_cells(..., ray_address=<head>)``, and from a second thread
+tiny learning-curve cells (``learning_curves.CellTask`` on the embedded dataset, a few dozen gradient steps, 1
+episode per preference) with the core's ``run_cells(..., ray_address=<head>)``, and from a second thread
 
 1. kills (SIGKILL) the worker process of the second node while it runs a cell, then
 2. kills the second node's raylet while it runs another cell, which takes the node and its workers down.
@@ -43,8 +43,8 @@ import ray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from core import code_version  # noqa: E402
-from d4morl_benchmark import METHODS, CellSpec, run_cell, run_cells  # noqa: E402
+from core import METHODS, CellStore, code_version, run_cells  # noqa: E402
+from learning_curves import CellTask, Protocol, train_cell  # noqa: E402
 
 from sb3_prmorl import load_dataset  # noqa: E402
 from sb3_prmorl._io import write_text_atomic  # noqa: E402
@@ -53,14 +53,14 @@ from sb3_prmorl.data import MODataset  # noqa: E402
 REPO = Path(__file__).resolve().parent.parent
 
 
-def logged_runner(log: Path) -> Callable[[CellSpec, MODataset], dict[str, dict[str, Any]]]:
-    """:func:`run_cell` that appends a start and an end line (cell, pid, Ray node) per attempt to ``log``."""
+def logged_runner(log: Path) -> Callable[[CellTask, MODataset], dict[str, Any]]:
+    """:func:`train_cell` that appends a start and an end line (cell, pid, Ray node) per attempt to ``log``."""
 
-    def run_logged_cell(spec: CellSpec, dataset: MODataset) -> dict[str, dict[str, Any]]:
+    def run_logged_cell(task: CellTask, dataset: MODataset) -> dict[str, Any]:
         def event(kind: str) -> None:
             line = {
                 "event": kind,
-                "cell": spec.name,
+                "cell": task.name,
                 "pid": os.getpid(),
                 "time": time.time(),
                 "node": ray.get_runtime_context().get_node_id(),
@@ -69,9 +69,9 @@ def logged_runner(log: Path) -> Callable[[CellSpec, MODataset], dict[str, dict[s
                 file.write(json.dumps(line) + "\n")
 
         event("start")
-        results = run_cell(spec, dataset)
+        cell = train_cell(task, dataset)
         event("end")
-        return results
+        return cell
 
     return run_logged_cell
 
@@ -124,36 +124,33 @@ def kill_mid_cell(
         time.sleep(0.2)
 
 
-def tiny_specs(steps: int, seeds: list[int], methods: list[str]) -> list[CellSpec]:
-    """One cell per method x seed on the embedded dataset, 1 episode per preference cut at 30 steps, 1 thread."""
-    specs = []
-    for method in methods:
-        _, model_class, policy = METHODS[method]
-        for seed in seeds:
-            specs.append(
-                CellSpec(
-                    name=f"embedded_{method}_steps{steps}_s{seed}",
-                    dataset="embedded",
-                    method=method,
-                    model_class=model_class,
-                    policy=policy,
-                    model_kwargs={},
-                    env_id="MO-HalfCheetah-v2",
-                    steps=steps,
-                    seed=seed,
-                    n_episodes=1,
-                    max_steps=30,
-                    torch_threads=1,
-                    metadata={"benchmark": "ray_cluster_check"},
-                )
-            )
-    return specs
+def tiny_tasks(steps: int, seeds: list[int], methods: list[str]) -> list[CellTask]:
+    """One cell per method x seed on the embedded dataset: 1 episode per preference cut at 30 steps, 1 thread."""
+    protocol = Protocol(checkpoints=(steps,), episodes=1, adapt=False, threads=1, max_steps=30)
+    return [
+        CellTask(f"embedded_{method}_steps{steps}_s{seed}", "embedded", method, seed, "MO-HalfCheetah-v2", {}, protocol)
+        for method in methods
+        for seed in seeds
+    ]
 
 
-def results_without_metadata(spec: CellSpec, out: Path) -> dict[str, dict[str, Any]]:
-    """A stored cell's JSON per variant, less ``metadata`` (timings, pids, machine)."""
-    stored = {variant: json.loads(spec.result_path(out, variant).read_text()) for variant in spec.variants}
-    return {variant: {k: v for k, v in result.items() if k != "metadata"} for variant, result in stored.items()}
+def fronts(cell: dict[str, Any]) -> list[dict[str, Any]]:
+    """A stored cell's fronts per checkpoint, less what differs between runs (timings)."""
+    return [
+        {variant: {k: v for k, v in front.items() if k != "seconds"} for variant, front in point.items()
+         if isinstance(front, dict) and "hypervolume" in front}
+        for point in cell["checkpoints"]
+    ]  # fmt: skip
+
+
+def stored_cells(store: CellStore, stores: list[str]) -> Callable[[CellTask, dict], None]:
+    """Stores each returned cell exclusively (a second store of a cell keeps the first) and counts the stores."""
+
+    def on_result(task: CellTask, cell: dict[str, Any]) -> None:
+        if store.create(task.name, cell):
+            stores.append(task.name)
+
+    return on_result
 
 
 def main() -> None:
@@ -186,15 +183,16 @@ def main() -> None:
         [ray_cli, "start", "--address", head, "--num-cpus", "1", "--node-manager-port", str(args.node_manager_port),
          "--disable-usage-stats"],
     ]  # fmt: skip
-    specs = tiny_specs(args.steps, args.seeds, args.methods)
+    tasks = tiny_tasks(args.steps, args.seeds, args.methods)
     dataset = {"embedded": load_dataset("embedded")}
     log = work / "attempts.jsonl"
     kills: list[dict[str, Any]] = []
     stores: list[str] = []
+    cluster_store, serial_store = CellStore(work / "cluster"), CellStore(work / "serial")
     report: dict[str, Any] = {
         "command": shlex.join(["python", *sys.argv]),
         "cluster_commands": [shlex.join(["ray", *command[1:]]) for command in commands],
-        "cells": [spec.name for spec in specs],
+        "cells": [task.name for task in tasks],
     }
     try:
         for command in commands:
@@ -205,7 +203,10 @@ def main() -> None:
         killer.start()
         started = time.perf_counter()
         try:
-            run_cells(specs, dataset, work / "cluster", lambda: stores.append("stored"), head, logged_runner(log))
+            run_cells(
+                tasks, dataset, logged_runner(log), stored_cells(cluster_store, stores), head,
+                modules=("learning_curves", __name__),
+            )  # fmt: skip
         finally:
             done.set()
             killer.join()
@@ -215,38 +216,37 @@ def main() -> None:
         report["ray_stop"] = stop.stdout.strip().splitlines()[-1:] + stop.stderr.strip().splitlines()[-1:]
 
     started = time.perf_counter()
-    run_cells(specs, dataset, work / "serial", lambda: None)
+    run_cells(tasks, dataset, train_cell, stored_cells(serial_store, []))
     report["serial_seconds"] = time.perf_counter() - started
 
     events = read_events(log)
     killed_pids = {kill["worker_pid"] for kill in kills}
     cells = {}
-    for spec in specs:
-        starts = [e for e in events if e["event"] == "start" and e["cell"] == spec.name]
-        stored = json.loads(spec.result_path(work / "cluster", spec.variants[-1]).read_text())
-        cluster = results_without_metadata(spec, work / "cluster")
-        serial = results_without_metadata(spec, work / "serial")
-        cells[spec.name] = {
+    for task in tasks:
+        starts = [e for e in events if e["event"] == "start" and e["cell"] == task.name]
+        stored = cluster_store.load(task.name) or {"checkpoints": [], "machine": {"pid": None}}
+        last = fronts(stored)[-1] if stored["checkpoints"] else {}
+        cells[task.name] = {
             "attempts": [{"pid": e["pid"], "node": "node 2" if e["node"] == node_id else "head"} for e in starts],
-            "stored_by_pid": stored["metadata"]["machine"]["pid"],
-            "stored_by_a_killed_worker": stored["metadata"]["machine"]["pid"] in killed_pids,
-            "files": [path.name for path in spec.stored_files(work / "cluster")],
-            "identical_to_serial": cluster == serial,
-            **{key: cluster[spec.variants[-1]][key] for key in ("hypervolume", "sparsity", "expected_utility")},
+            "stored_by_pid": stored["machine"]["pid"],
+            "stored_by_a_killed_worker": stored["machine"]["pid"] in killed_pids,
+            "complete": task.is_complete(stored),
+            "identical_to_serial": fronts(stored) == fronts(serial_store.load(task.name)),
+            **{key: front[key] for front in last.values() for key in ("hypervolume", "sparsity", "expected_utility")},
         }
     rerun = all(
         len(cells[kill["while_running"]]["attempts"]) > 1
         and not cells[kill["while_running"]]["stored_by_a_killed_worker"]
         for kill in kills
     )
-    leftovers = sorted(p.name for p in (work / "cluster" / "cells").iterdir() if p.name.startswith("."))
+    leftovers = sorted(p.name for p in (work / "cluster").iterdir() if p.name.startswith("."))
     report.update(
         kills=kills,
         retries=sum(len(cell["attempts"]) - 1 for cell in cells.values()),
         every_killed_cell_run_again=rerun,
         stores=len(stores),
         temporary_files_left=leftovers,
-        every_cell_stored_once=len(stores) == len(specs) and all(spec.is_done(work / "cluster") for spec in specs),
+        every_cell_stored_once=sorted(stores) == sorted(report["cells"]) and all(c["complete"] for c in cells.values()),
         all_identical_to_serial=all(cell["identical_to_serial"] for cell in cells.values()),
         results=cells,
         machine={"node": platform.node(), "cpus": os.cpu_count(), "load_average_end": list(os.getloadavg())},

@@ -1,10 +1,8 @@
-"""The paper-table benchmarks run each cell once: a finished cell is stored whole, once, and never recomputed."""
+"""Benchmark cells: trained through their checkpoints once, resumed where they stopped, stored whole on Ray."""
 
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
-import json
 import os
 import secrets
 import sys
@@ -12,133 +10,99 @@ from pathlib import Path
 
 import pytest
 
-from sb3_prmorl._io import write_text_exclusive
-from sb3_prmorl.evaluation import ParetoFrontResult
-
 BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+if str(BENCHMARKS) not in sys.path:
+    sys.path.insert(0, str(BENCHMARKS))
+
+import core  # noqa: E402
+import learning_curves as lc  # noqa: E402
+
+TINY = lc.Protocol(checkpoints=(2, 4), episodes=1, preferences=3, intermediate_adapt_preferences=2, max_steps=3)
 
 
-@pytest.fixture(scope="module")
-def bench():
-    """The ``benchmarks/d4morl_benchmark.py`` module (its siblings, such as ``core``, import as a script's do)."""
-    if str(BENCHMARKS) not in sys.path:
-        sys.path.insert(0, str(BENCHMARKS))
-    spec = importlib.util.spec_from_file_location("d4morl_benchmark", BENCHMARKS / "d4morl_benchmark.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["d4morl_benchmark"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def _cell(bench, method: str, adapt: bool):
-    _, model_class, policy = bench.METHODS[method]
-    return bench.CellSpec(
+def _task(method: str, protocol: lc.Protocol = TINY, **kwargs) -> lc.CellTask:
+    data = core.DATASETS["halfcheetah-amateur"]
+    return lc.CellTask(
         name=f"toy_{method}",
         dataset="toy",
         method=method,
-        model_class=model_class,
-        policy=policy,
-        model_kwargs=bench.d4morl_model_kwargs(method, "halfcheetah-amateur", diffusion_candidates=2),
-        env_id="MO-HalfCheetah-v2",
-        steps=3,
         seed=0,
-        n_episodes=1,
-        adapt=adapt,
-        adapt_iterations=1,
-        adapt_trajectories=2,
-        max_steps=3,
-        metadata={"command": "pytest"},
+        env_id="MO-HalfCheetah-v2",
+        model_kwargs={**core.model_kwargs(method, data, diffusion_candidates=2), "batch_size": 16, **kwargs},
+        protocol=protocol,
     )
 
 
-def test_cells_run_once_and_build_the_table(embedded_dataset, bench, tmp_path: Path) -> None:
-    dataset = embedded_dataset
-    specs = [_cell(bench, "mse", adapt=True), _cell(bench, "bcp", adapt=False)]
-    calls = []
-    bench.run_cells(specs, {"toy": dataset}, tmp_path, lambda: calls.append(1))
-    assert len(calls) == 2
-    assert all(spec.is_done(tmp_path) for spec in specs)
-    adapted = ParetoFrontResult.from_json(specs[0].result_path(tmp_path, "adapted"))
-    assert adapted.metadata["command"] == "pytest" and adapted.metadata["variant"] == "adapted"
-    assert "adaptation_seconds" in adapted.metadata["timings"]
-    assert specs[1].variants == ("front",)
+def test_a_cell_runs_its_checkpoints_and_resumes_where_it_stopped(embedded_dataset, tmp_path: Path) -> None:
+    store = core.CellStore(tmp_path / "cells")
+    first = _task("mse", dataclasses.replace(TINY, checkpoints=(2,)))
+    cell = lc.run_resumable(first, embedded_dataset, store, tmp_path)
+    assert [point["step"] for point in cell["checkpoints"]] == [2]
+    assert set(cell["checkpoints"][0]) >= {"fixed", "adapted", "protocol"}
+    assert cell["checkpoints"][0]["protocol"]["max_steps"] == 3 and cell["code"]["commit"]
+    assert store.load(first.name) == cell and (tmp_path / f"{first.name}.zip").is_file()
 
-    bench.run_cells(specs, {"toy": dataset}, tmp_path, lambda: calls.append(1))
-    assert len(calls) == 2  # nothing recomputed
-
-    results = bench.load_results(tmp_path, specs)
-    lines = bench.metric_tables(results, [("toy", "toy", dataset, 1e6)], ["bcp", "mse"], {"bcp": "BC(P)", "mse": "MSE"},
-                                adapt_methods=["mse"])  # fmt: skip
-    header = next(line for line in lines if line.startswith("| dataset"))
-    assert header == "| dataset | B | BC(P) | MSE (w_bc fixed) | MSE (adapted) |"
-    row = next(line for line in lines if line.startswith("| toy")).split("|")
-    assert all(cell.strip() != "-" for cell in row[2:6])
+    longer = _task("mse")  # the same cell with a later checkpoint goes on from the stored model
+    cell = lc.run_resumable(longer, embedded_dataset, store, tmp_path)
+    assert [point["step"] for point in cell["checkpoints"]] == [2, 4]
+    assert cell["resumed_at"] == [2] and longer.is_complete(store.load(longer.name))
+    before = store.path(longer.name).read_text()
+    lc.run_resumable(longer, embedded_dataset, store, tmp_path)  # nothing left to train
+    assert store.path(longer.name).read_text() == before
 
 
-def test_ray_path_names_the_extra(embedded_dataset, bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_cell_whose_model_is_gone_is_refused(embedded_dataset, tmp_path: Path) -> None:
+    store = core.CellStore(tmp_path / "cells")
+    task = _task("bcp", dataclasses.replace(TINY, checkpoints=(2,)))
+    lc.run_resumable(task, embedded_dataset, store, tmp_path)
+    (tmp_path / f"{task.name}.zip").unlink()
+    with pytest.raises(SystemExit, match="model .* is gone"):
+        lc.run_resumable(_task("bcp"), embedded_dataset, store, tmp_path)
+
+
+def test_ray_path_names_the_extra(embedded_dataset, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails
     with pytest.raises(SystemExit, match=r"sb3-prmorl\[ray\]"):
-        bench.run_cells([_cell(bench, "bcp", adapt=False)], {"toy": embedded_dataset}, tmp_path,
-                        lambda: None, ray_address="auto")  # fmt: skip
+        lc.run_on_cluster([_task("bcp")], {"toy": embedded_dataset}, core.CellStore(tmp_path), "auto")
 
 
-def test_exclusive_write_never_replaces(tmp_path: Path) -> None:
-    target = tmp_path / "sub" / "cell.json"
-    assert write_text_exclusive(target, "first")
-    assert not write_text_exclusive(target, "second")
-    assert target.read_text() == "first"
-    assert [path.name for path in target.parent.iterdir()] == ["cell.json"]  # no temporary file left
-
-
-def test_a_complete_cell_is_never_rewritten(embedded_dataset, bench, tmp_path: Path) -> None:
-    dataset = embedded_dataset
-    spec = _cell(bench, "bcp", adapt=False)
-    bench.run_cells([spec], {"toy": dataset}, tmp_path, lambda: None)
-    path = spec.result_path(tmp_path, "front")
-    before = (path.read_text(), path.stat().st_ino, path.stat().st_mtime_ns)
-    results = {"front": json.loads(before[0])}
-    results["front"]["hypervolume"] = -1.0  # a second run of the cell (a retried task, another sweep)
-    assert not bench.store_cell(spec, results, tmp_path, dataset)
-    assert (path.read_text(), path.stat().st_ino, path.stat().st_mtime_ns) == before
-
-
-def test_an_incomplete_cell_is_run_again_whole(embedded_dataset, bench, tmp_path: Path) -> None:
-    spec = _cell(bench, "mse", adapt=True)
-    stale = spec.result_path(tmp_path, "fixed")
-    stale.parent.mkdir(parents=True)
-    stale.write_text("a store cut off before the adapted variant")
-    assert not spec.is_done(tmp_path)
-    bench.run_cells([spec], {"toy": embedded_dataset}, tmp_path, lambda: None)
-    fixed = ParetoFrontResult.from_json(stale)
-    adapted = ParetoFrontResult.from_json(spec.result_path(tmp_path, "adapted"))
-    assert fixed.metadata["finished_utc"] == adapted.metadata["finished_utc"]  # both from the one new run
-
-
-def test_ray_runs_a_raising_cell_once_and_sets_threads(
-    embedded_dataset, bench, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+def test_a_complete_cell_is_kept_and_an_incomplete_one_replaced(
+    embedded_dataset, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    ray = pytest.importorskip("ray")
+    store = core.CellStore(tmp_path / "cells")
+    complete, partial = _task("bcp"), dataclasses.replace(_task("bcp"), name="toy_partial")
+    store.save(complete.name, {"checkpoints": [{"step": 2}, {"step": 4}], "mark": "first"})
+    store.save(partial.name, {"checkpoints": [{"step": 2}], "mark": "cut off"})
+
+    def fake_run_cells(tasks, datasets, runner, on_result, address, modules):  # results as Ray would return them
+        for task in tasks:
+            on_result(task, {"checkpoints": [{"step": 2}, {"step": 4}], "mark": "second"})
+
+    monkeypatch.setattr(lc, "run_cells", fake_run_cells)
+    lc.run_on_cluster([complete, partial], {"toy": embedded_dataset}, store, "auto")
+    assert store.load(complete.name)["mark"] == "first"
+    assert store.load(partial.name)["mark"] == "second"
+
+
+def test_ray_runs_a_raising_cell_once(embedded_dataset, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("ray")
     token = tmp_path / "ray_token"
     token.write_text(secrets.token_hex(32))
     monkeypatch.setenv("RAY_AUTH_TOKEN_PATH", str(token))  # the Ray started here needs one, kept out of ~/.ray
-    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the runner below travels to the worker
-    attempts = tmp_path / "attempts.txt"
-
-    def logged(spec, dataset):
-        with open(attempts, "a") as log:
-            log.write(spec.name + "\n")
-        return bench.run_cell(spec, dataset)
-
-    good = dataclasses.replace(_cell(bench, "bcp", adapt=False), torch_threads=1)
-    bad = dataclasses.replace(good, name="toy_bad", model_kwargs={"no_such_argument": 1})
-    dataset = embedded_dataset
+    good = _task("bcp", dataclasses.replace(TINY, checkpoints=(2,)))
+    bad = _task("bcp", good.protocol, no_such_argument=1)
+    bad = dataclasses.replace(bad, name="toy_bad")
+    store = core.CellStore(tmp_path / "ray")
     with pytest.raises(SystemExit, match="1 cell.* failed: toy_bad"):
-        bench.run_cells([good, bad], {"toy": dataset}, tmp_path / "ray", lambda: None, "local", runner=logged)
-    assert sorted(attempts.read_text().split()) == ["toy_bad", "toy_bcp"]  # the raising cell ran once
-    assert not bad.is_done(tmp_path / "ray")
-    front = ParetoFrontResult.from_json(good.result_path(tmp_path / "ray", "front"))
-    assert front.metadata["machine"]["torch_threads"] == 1 and front.metadata["machine"]["pid"] != os.getpid()
+        lc.run_on_cluster([good, bad], {"toy": embedded_dataset}, store, "local")
+    assert store.load(bad.name) is None
+    cluster = store.load(good.name)
+    assert cluster["machine"]["torch_threads"] == 1 and cluster["machine"]["pid"] != os.getpid()
 
-    bench.run_cells([good], {"toy": dataset}, tmp_path / "serial", lambda: None)
-    serial = ParetoFrontResult.from_json(good.result_path(tmp_path / "serial", "front"))
-    assert front.to_dict() | {"metadata": None} == serial.to_dict() | {"metadata": None}
+    serial = lc.train_cell(good, embedded_dataset)
+    assert _fronts(cluster) == _fronts(serial)  # the same seeded cell, on a Ray worker or here
+
+
+def _fronts(cell: dict) -> list[dict]:
+    """A cell's fronts less their timings."""
+    return [{k: v for k, v in point["front"].items() if k != "seconds"} for point in cell["checkpoints"]]
