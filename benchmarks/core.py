@@ -237,6 +237,8 @@ METHODS: dict[str, Method] = {
     "mse-bf16": _prmorl("PRMORL MSE, bf16, policy_delay 2", "MSEPolicy", "mse", use_bf16=True, policy_delay=2),
     # On single-preference data the paper's eta (0.01 on HalfCheetah) left one seed of three to collapse.
     "mse-eta1": _prmorl("PRMORL MSE, eta 1", "MSEPolicy", "mse", bc_scale=1.0),
+    # eta 1 keeps the actor within 0.034 (mean squared action distance) of the data at every w_bc: a middle way.
+    "mse-eta0.1": _prmorl("PRMORL MSE, eta 0.1", "MSEPolicy", "mse", bc_scale=0.1),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
