@@ -1,6 +1,6 @@
 """How close weight adaptation gets to a known optimum, over many seeds (a stochastic check, not a unit test).
 
-On the test suite's toy task (``tests/_toy_mo.py``) the utility ``w . R`` of ``PeakedModel`` peaks at
+On the toy task ``ToyMO-v0`` (:mod:`sb3_prmorl.toy`) the utility ``w . R`` of ``PeakedModel`` peaks at
 ``w_bc* = 0.3 + 0.5 w_0``, with reset noise on the returns. For each seed the gradient method (Algorithm 2,
 with and without its ratio clip) starts at ``w_bc = 0.55`` and the oracle scans its 20-point grid; reported are
 the mean and worst absolute error ``|w_bc - w_bc*|`` over 11 preferences, for several iteration budgets,
@@ -15,15 +15,13 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sb3_prmorl._io import write_text_atomic  # noqa: E402
-from sb3_prmorl.adaptation import adapt_bc_weights  # noqa: E402
-from tests._toy_mo import TOY_ENV_ID, PeakedModel, peak_bc_weight  # noqa: E402
+from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.adaptation import adapt_bc_weights
+from sb3_prmorl.toy import TOY_ENV_ID, PeakedModel, peak_bc_weight
 
 RESULTS = Path(__file__).parent / "results"
 START = 0.55

@@ -1,6 +1,6 @@
 """Each baseline beside PRMORL-MSE on the one-step trade-off task of the tests, over several seeds.
 
-The task (``tests/_core_helpers.tradeoff_dataset``): one action ``a`` in [-1, 1], rewards
+The task (:func:`sb3_prmorl.toy.tradeoff_dataset`): one action ``a`` in [-1, 1], rewards
 ``[-(a - 1)^2, -(a + 1)^2]``, so preference ``w`` is best served by ``a = w1 - w2`` (utility 0 at the ends);
 the behaviour data act ``clip(w_b1 - w_b2 + 0.4 * noise)``. For each method: the utility ``w . r(pi(w))`` at
 ``w = [0, 1]`` and ``[1, 0]`` and the mean over 11 equidistant preferences, as mean +- std over seeds, beside
@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -25,11 +24,9 @@ from typing import Any
 import numpy as np
 import torch as th
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from sb3_prmorl import PRMORL  # noqa: E402
-from sb3_prmorl._io import write_text_atomic  # noqa: E402
-from tests._baseline_helpers import BASELINE_SETTINGS, preference_sweep  # noqa: E402
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset, tradeoff_rewards  # noqa: E402
+from sb3_prmorl import PRMORL
+from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.toy import BASELINE_SETTINGS, preference_sweep, small_policy_kwargs, tradeoff_dataset, tradeoff_rewards
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -111,7 +108,7 @@ def main() -> None:
     optimum = float(np.mean([-4.0 * w1 * (1.0 - w1) for w1 in np.linspace(0, 1, 11)]))
     print(f"{'optimum':18s} w=[0,1] +0.000            w=[1,0] +0.000            mean over 11 w {optimum:+.3f}")
     report = {
-        "task": "tests/_core_helpers.tradeoff_dataset (1500 one-step trajectories, noise 0.4); optimum 0 at the ends",
+        "task": "sb3_prmorl.toy.tradeoff_dataset (1500 one-step trajectories, noise 0.4); optimum 0 at the ends",
         "seeds": args.seeds,
         "gradient_steps": args.steps,
         "torch_threads": args.threads,

@@ -3,8 +3,8 @@
 import numpy as np
 
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
+from sb3_prmorl.toy import TOY_ENV_ID, TOY_HORIZON, PeakedModel, peak_bc_weight
 from tests._counting import count_rollouts
-from tests._toy_mo import TOY_ENV_ID, TOY_HORIZON, PeakedModel, peak_bc_weight
 
 
 def test_one_batched_rollout_per_iteration(monkeypatch):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from sb3_prmorl.adaptation import adapt_bc_weights
+from sb3_prmorl.toy import TOY_ENV_ID, PeakedModel, peak_bc_weight
 from tests._counting import count_rollouts
-from tests._toy_mo import TOY_ENV_ID, PeakedModel, peak_bc_weight
 
 
 def test_oracle_finds_the_peak_in_batched_rollouts(monkeypatch):

@@ -5,8 +5,7 @@ import pytest
 
 from sb3_prmorl import PRMORL, MODataset
 from sb3_prmorl.rollout import run_episodes
-from tests._core_helpers import small_policy_kwargs
-from tests._toy_mo import TOY_ENV_ID
+from sb3_prmorl.toy import TOY_ENV_ID, small_policy_kwargs
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from sb3_prmorl.adaptation import (
     adapt_oracle,
     fixed_bc_weights,
 )
-from tests._toy_mo import TOY_ENV_ID, PeakedModel
+from sb3_prmorl.toy import TOY_ENV_ID, PeakedModel
 
 PREFS = np.array([[0.0, 1.0], [0.4, 0.6], [0.9, 0.1]])
 
@@ -71,7 +71,7 @@ def test_settings_refuse_bad_values(make, message):
 
 def test_more_iterations_move_the_weight_closer_to_the_best():
     # The toy's utility peaks at a known w_bc per preference; Algorithm 2 from 0.5 must approach it.
-    from tests._toy_mo import peak_bc_weight
+    from sb3_prmorl.toy import peak_bc_weight
 
     peaks = peak_bc_weight(PREFS)
     errors = [

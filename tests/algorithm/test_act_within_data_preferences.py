@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs
+from sb3_prmorl.toy import small_policy_kwargs
 
 OUTSIDE = np.array([[1.0, 0.0], [0.95, 0.05], [0.05, 0.95]])
 

@@ -3,7 +3,7 @@
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 class CountingCallback(BaseCallback):

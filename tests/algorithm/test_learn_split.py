@@ -4,7 +4,7 @@ import pytest
 import torch as th
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 def _model(**kwargs):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ import torch as th
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.policies import OBS_STD_EPS
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 def test_predict_feeds_the_actor_z_scored_observations():

@@ -6,7 +6,7 @@ import torch as th
 
 from sb3_prmorl import PAPER_SETTINGS, PRMORL
 from sb3_prmorl.preferences import preference_features
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 def test_features_by_hand():

@@ -4,7 +4,7 @@ import pytest
 import torch as th
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 @pytest.mark.parametrize("policy", ["MSEPolicy", "DiffusionPolicy"])
@@ -25,7 +25,7 @@ def test_diffusion_front_reproducible_and_global_rng_untouched():
     # The Diffusion policy samples its candidates with torch's generator: an evaluation must not depend on (or
     # move) the caller's generator state.
     from sb3_prmorl import evaluate_pareto_front
-    from tests._core_helpers import TRADEOFF_ENV_ID
+    from sb3_prmorl.toy import TRADEOFF_ENV_ID
 
     dataset = tradeoff_dataset(100)
     model = PRMORL(

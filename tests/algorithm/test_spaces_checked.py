@@ -6,7 +6,7 @@ import pytest
 from gymnasium import spaces
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import tradeoff_dataset
+from sb3_prmorl.toy import tradeoff_dataset
 
 
 class VectorRewardEnv(gym.Env):

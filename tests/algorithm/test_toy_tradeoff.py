@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset, tradeoff_rewards
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset, tradeoff_rewards
 
 # Each test here trains more than about 1,000 gradient steps.
 pytestmark = pytest.mark.slow

@@ -4,8 +4,8 @@ front, evaluated by rollout, is ordered by preference."""
 import numpy as np
 
 from sb3_prmorl.evaluation import evaluate_pareto_front
-from tests._baseline_helpers import make_baseline, preference_sweep
-from tests._core_helpers import TRADEOFF_ENV_ID, tradeoff_rewards
+from sb3_prmorl.toy import TRADEOFF_ENV_ID, preference_sweep, tradeoff_rewards
+from tests._baseline_helpers import make_baseline
 
 
 def test_mocql_moves_with_the_preference_and_beats_behaviour():

@@ -3,7 +3,10 @@
 import numpy as np
 import pytest
 
-from tests._baseline_helpers import make_baseline, preference_sweep
+from sb3_prmorl.toy import preference_sweep
+
+# Each test here trains more than about 1,000 gradient steps.
+from tests._baseline_helpers import make_baseline
 
 # Each test here trains more than about 1,000 gradient steps.
 pytestmark = pytest.mark.slow

@@ -6,8 +6,7 @@ import pytest
 
 from sb3_prmorl.data import MODataset
 from sb3_prmorl.evaluation import evaluate_pareto_front
-from tests._baseline_helpers import BASELINE_SETTINGS
-from tests._toy_mo import TOY_ENV_ID, TOY_HORIZON
+from sb3_prmorl.toy import BASELINE_SETTINGS, TOY_ENV_ID, TOY_HORIZON
 
 
 def toy_dataset(n_trajectories: int = 80, seed: int = 0) -> MODataset:

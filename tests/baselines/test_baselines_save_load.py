@@ -6,7 +6,8 @@ import torch as th
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
-from tests._baseline_helpers import BASELINE_SETTINGS, make_baseline
+from sb3_prmorl.toy import BASELINE_SETTINGS
+from tests._baseline_helpers import make_baseline
 from tests._core_helpers import assert_same_predictions
 
 

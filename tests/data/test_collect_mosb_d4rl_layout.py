@@ -86,7 +86,7 @@ def test_recipe_refuses_bad_budgets():
 def test_three_objective_hopper_data_train_adapt_and_evaluate(tmp_path):
     from sb3_prmorl import PRMORL, evaluate_pareto_front
     from sb3_prmorl.preferences import simplex_lattice
-    from tests._core_helpers import small_policy_kwargs
+    from sb3_prmorl.toy import small_policy_kwargs
 
     path = collect_mosb(
         "MO-Hopper-3obj-v5", "medium-replay", tmp_path / "h.hdf5", SACRecipe(train_timesteps=300, sac_kwargs=TINY_SAC)

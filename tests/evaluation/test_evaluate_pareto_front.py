@@ -5,11 +5,11 @@ import pytest
 
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.metrics import hypervolume
-from tests._toy_mo import TOY_ENV_ID, TOY_HORIZON, FakeModel
+from sb3_prmorl.toy import TOY_ENV_ID, TOY_HORIZON, ScriptedModel
 
 
 def test_paper_grid_one_predict_per_step_and_known_returns():
-    model = FakeModel()
+    model = ScriptedModel()
     result = evaluate_pareto_front(model, TOY_ENV_ID, n_episodes=3, bc_weight=0.5, seed=1)
     assert result.preferences.shape == (101, 2)
     assert result.episode_returns.shape == (101, 3, 2)
@@ -27,7 +27,7 @@ def test_paper_grid_one_predict_per_step_and_known_returns():
 
 
 def test_same_seed_same_result_and_per_preference_seeds():
-    model = FakeModel()
+    model = ScriptedModel()
     prefs = np.array([[0.2, 0.8], [0.7, 0.3]])
     first = evaluate_pareto_front(model, TOY_ENV_ID, preferences=prefs, n_episodes=2, bc_weight=0.3, seed=4)
     again = evaluate_pareto_front(model, TOY_ENV_ID, preferences=prefs, n_episodes=2, bc_weight=0.3, seed=4)
@@ -40,7 +40,7 @@ def test_same_seed_same_result_and_per_preference_seeds():
 
 
 def test_bad_input_is_named():
-    model = FakeModel()
+    model = ScriptedModel()
     with pytest.raises(ValueError, match="one entry per preference"):
         evaluate_pareto_front(model, TOY_ENV_ID, preferences=[[0.5, 0.5]], bc_weight=np.ones(3) / 2)
     with pytest.raises(ValueError, match="length 2"):

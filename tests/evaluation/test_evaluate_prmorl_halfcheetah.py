@@ -6,7 +6,7 @@ import sb3_prmorl.envs  # noqa: F401  (registers the ids)
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs
+from sb3_prmorl.toy import small_policy_kwargs
 from tests._data_helpers import random_dataset
 
 

@@ -6,11 +6,11 @@ import pytest
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.metrics import hypervolume, sparsity
 from sb3_prmorl.preferences import evaluation_preferences
-from tests._toy_mo import TOY_ENV_ID, TOY_HORIZON, FakeModel
+from sb3_prmorl.toy import TOY_ENV_ID, TOY_HORIZON, ScriptedModel
 
 
 def test_three_objective_lattice():
-    model = FakeModel(n_objectives=3)
+    model = ScriptedModel(n_objectives=3)
     result = evaluate_pareto_front(model, TOY_ENV_ID, n_episodes=1, bc_weight=0.5, env_kwargs={"n_objectives": 3})
     np.testing.assert_array_equal(result.preferences, evaluation_preferences(3))
     assert result.mean_returns.shape == (len(evaluation_preferences(3)), 3)

@@ -3,7 +3,7 @@
 import numpy as np
 
 from sb3_prmorl.evaluation import default_bc_weight, evaluate_pareto_front
-from tests._toy_mo import TOY_ENV_ID, FakeModel
+from sb3_prmorl.toy import TOY_ENV_ID, ScriptedModel
 
 
 class RecordingTable:
@@ -15,7 +15,7 @@ class RecordingTable:
 
 def test_table_float_array_and_default():
     prefs = np.array([[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]])
-    model = FakeModel()
+    model = ScriptedModel()
     default = evaluate_pareto_front(model, TOY_ENV_ID, preferences=prefs, n_episodes=1)
     np.testing.assert_allclose(default.bc_weights, default_bc_weight(model))
     assert default_bc_weight(model) == 0.6

@@ -6,7 +6,7 @@ import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from sb3_prmorl.evaluation import evaluate_pareto_front, resolve_env_id
-from tests._toy_mo import TOY_ENV_ID, FakeModel
+from sb3_prmorl.toy import TOY_ENV_ID, ScriptedModel
 
 
 def test_every_env_form_resolves_to_its_id():
@@ -15,13 +15,13 @@ def test_every_env_form_resolves_to_its_id():
     assert resolve_env_id(TOY_ENV_ID) == TOY_ENV_ID
     assert resolve_env_id(env) == TOY_ENV_ID
     assert resolve_env_id(vec_env) == TOY_ENV_ID
-    assert resolve_env_id(None, FakeModel()) == TOY_ENV_ID
+    assert resolve_env_id(None, ScriptedModel()) == TOY_ENV_ID
 
 
 def test_same_front_whatever_the_env_form():
     prefs = np.array([[0.1, 0.9], [0.9, 0.1]])
     results = [
-        evaluate_pareto_front(FakeModel(), env, preferences=prefs, n_episodes=2, bc_weight=0.4)
+        evaluate_pareto_front(ScriptedModel(), env, preferences=prefs, n_episodes=2, bc_weight=0.4)
         for env in (TOY_ENV_ID, gym.make(TOY_ENV_ID), DummyVecEnv([lambda: gym.make(TOY_ENV_ID)]), None)
     ]
     for result in results[1:]:
@@ -30,6 +30,6 @@ def test_same_front_whatever_the_env_form():
 
 def test_unresolvable_env_is_named():
     with pytest.raises(ValueError, match="no env given"):
-        resolve_env_id(None, FakeModel(env_id=None))
+        resolve_env_id(None, ScriptedModel(env_id=None))
     with pytest.raises(ValueError, match="registered Gymnasium id"):
         resolve_env_id(object())

@@ -5,7 +5,7 @@ from stable_baselines3.common.logger import KVWriter, Logger
 
 from sb3_prmorl.callbacks import ParetoFrontCallback
 from sb3_prmorl.evaluation import ParetoFrontResult
-from tests._toy_mo import TOY_ENV_ID, FakeModel
+from sb3_prmorl.toy import TOY_ENV_ID, ScriptedModel
 
 
 class MemoryWriter(KVWriter):
@@ -16,8 +16,8 @@ class MemoryWriter(KVWriter):
         self.rows.append((step, dict(key_values)))
 
 
-class TrainingModel(FakeModel):
-    """A FakeModel with the attributes an SB3 callback touches; ``spread`` widens its front."""
+class TrainingModel(ScriptedModel):
+    """A ScriptedModel with the attributes an SB3 callback touches; ``spread`` widens its front."""
 
     def __init__(self) -> None:
         super().__init__()

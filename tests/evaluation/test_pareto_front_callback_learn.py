@@ -6,7 +6,7 @@ from stable_baselines3.common.logger import configure
 import sb3_prmorl.envs  # noqa: F401  (registers the ids)
 from sb3_prmorl.callbacks import ParetoFrontCallback
 from sb3_prmorl.prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs
+from sb3_prmorl.toy import small_policy_kwargs
 from tests._data_helpers import random_dataset
 
 

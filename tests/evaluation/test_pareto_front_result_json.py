@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
-from tests._toy_mo import TOY_ENV_ID, FakeModel
+from sb3_prmorl.toy import TOY_ENV_ID, ScriptedModel
 
 
 def assert_same(a: ParetoFrontResult, b: ParetoFrontResult) -> None:
@@ -18,7 +18,7 @@ def assert_same(a: ParetoFrontResult, b: ParetoFrontResult) -> None:
 
 def test_round_trip(tmp_path):
     prefs = np.array([[0.0, 1.0], [0.3, 0.7], [1.0, 0.0]])
-    result = evaluate_pareto_front(FakeModel(), TOY_ENV_ID, preferences=prefs, n_episodes=2, ref_point=[1.0, 1.0])
+    result = evaluate_pareto_front(ScriptedModel(), TOY_ENV_ID, preferences=prefs, n_episodes=2, ref_point=[1.0, 1.0])
     path = tmp_path / "sub" / "front.json"
     text = result.to_json(path)
     assert path.read_text() == text
@@ -31,7 +31,7 @@ def test_round_trip(tmp_path):
 def test_file_without_expected_utility_max_reads():
     # Files written before expected_utility_max existed lack the key; it is derived from preferences and front.
     prefs = np.array([[1.0, 0.0], [0.0, 1.0]])
-    result = evaluate_pareto_front(FakeModel(), TOY_ENV_ID, preferences=prefs, n_episodes=1)
+    result = evaluate_pareto_front(ScriptedModel(), TOY_ENV_ID, preferences=prefs, n_episodes=1)
     data = result.to_dict()
     assert data["expected_utility_max"] == result.expected_utility_max
     del data["expected_utility_max"]

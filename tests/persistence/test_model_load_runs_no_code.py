@@ -11,7 +11,7 @@ import torch as th
 
 from sb3_prmorl import PRMORL, MSEPolicy
 from sb3_prmorl.data.safe_pickle import load_policy
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 from tests._hostile_files import (
     PLANTED_ENV_ID,
     PLANTED_MODULE,

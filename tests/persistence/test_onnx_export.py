@@ -11,7 +11,7 @@ import torch as th
 from sb3_prmorl import PRMORL
 from sb3_prmorl.cli import main
 from sb3_prmorl.policies import MSEActor, PRMORLPolicy
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 N_ROWS = 1000
 

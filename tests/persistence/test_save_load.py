@@ -9,7 +9,8 @@ import torch as th
 from stable_baselines3 import TD3
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import assert_same_predictions, small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
+from tests._core_helpers import assert_same_predictions
 
 
 @pytest.mark.parametrize("policy", ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy"])

@@ -8,8 +8,11 @@ import torch as th
 
 from sb3_prmorl import PRMORL, BCWeightTable
 from sb3_prmorl.data.safe_pickle import load_policy
-from tests._baseline_helpers import BASELINE_SETTINGS, make_baseline
-from tests._core_helpers import assert_same_predictions, small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import BASELINE_SETTINGS, small_policy_kwargs, tradeoff_dataset
+from tests._baseline_helpers import make_baseline
+
+#: The cloudpickle module through which SB3 unpickles saved attributes (a dependency of SB3, not ours).
+from tests._core_helpers import assert_same_predictions
 
 #: The cloudpickle module through which SB3 unpickles saved attributes (a dependency of SB3, not ours).
 CLOUDPICKLE = "stable_baselines3.common.save_util.cloudpickle"

@@ -8,7 +8,7 @@ import torch as th
 from torch import nn
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 ETA = 2.0
 PREFERENCES = th.tensor([[1.0, 0.0], [0.5, 0.5], [0.2, 0.8], [0.9, 0.1]])

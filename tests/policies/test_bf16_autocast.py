@@ -8,7 +8,7 @@ import torch as th
 from stable_baselines3.common.logger import configure
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 @pytest.mark.parametrize("policy", ["MSEPolicy", "DiffusionPolicy"])

@@ -5,7 +5,7 @@ import torch as th
 
 import sb3_prmorl.precision as precision
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 @pytest.fixture

@@ -6,7 +6,7 @@ from torch import nn
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.data import MODataset
-from tests._core_helpers import small_policy_kwargs
+from sb3_prmorl.toy import small_policy_kwargs
 
 GAMMA = 0.9
 

@@ -11,7 +11,7 @@ import torch as th
 from torch import nn
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 #: The candidate actions; the second state gets them in reverse order.
 CANDIDATES = th.tensor([-0.6, -0.2, 0.2, 0.6])

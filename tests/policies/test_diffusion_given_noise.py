@@ -3,7 +3,7 @@
 import torch as th
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 
 def test_given_noise_is_the_default_draws():

@@ -3,7 +3,7 @@
 import pytest
 
 from sb3_prmorl import PAPER_SETTINGS, PRMORL, paper_settings
-from tests._core_helpers import tradeoff_dataset
+from sb3_prmorl.toy import tradeoff_dataset
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch as th
 
 from sb3_prmorl import PRMORL
-from tests._core_helpers import small_policy_kwargs, tradeoff_dataset
+from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 TAU = 0.1
 
