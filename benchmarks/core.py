@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import torch as th
 
+import sb3_prmorl
 from sb3_prmorl import PRMORL, paper_settings
 from sb3_prmorl._io import write_text_atomic, write_text_exclusive
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
@@ -44,11 +45,18 @@ from sb3_prmorl.version import __version__
 
 
 def code_version() -> dict[str, Any]:
-    """The git commit of the library run and whether ``sb3_prmorl/`` had uncommitted changes (others share it)."""
+    """
+    The git commit of the library that runs (the checkout ``sb3_prmorl`` is imported from, which need not be the
+    working directory: a benchmark run from a worktree through ``PYTHONPATH``) and whether its ``sb3_prmorl/`` had
+    uncommitted changes.
+    """
+    checkout = Path(sb3_prmorl.__file__).resolve().parent.parent
 
     def git(*command: str) -> str:
         try:
-            return subprocess.run(["git", *command], capture_output=True, text=True, timeout=30).stdout.strip()
+            return subprocess.run(
+                ["git", "-C", str(checkout), *command], capture_output=True, text=True, timeout=30
+            ).stdout.strip()
         except (OSError, subprocess.SubprocessError):
             return ""
 

@@ -15,7 +15,8 @@ checkpoints and ``--diffusion-final-candidates`` at the last. Each checkpoint re
 Cells are JSON files, ``<out>/cells/<dataset>_<method>_s<seed>.json``, written atomically after every
 checkpoint together with the model (``<cache>/<cell>.zip``), so an interrupted run resumes at its last
 checkpoint (the sampling generator then restarts from the seed, which the cell records as ``resumed_at``).
-A cell records the commit it ran on and refuses to run on a library tree with uncommitted changes unless
+A cell records the commit it was created on, and each checkpoint the commit that computed it (of the library
+imported, wherever the command runs); a run refuses to run on a library tree with uncommitted changes unless
 ``--allow-dirty`` is given (then the cell says so). ``--report`` rebuilds the markdown summary, the plots (Hv
 against gradient steps and against training wall-clock, mean and std over seeds, with B and the paper's value)
 and ``d4morl_table.md`` (each cell at the largest budget all its seeds reached) from the cells alone.
@@ -55,6 +56,7 @@ from core import (
     CellStore,
     Timer,
     add_thread_option,
+    code_version,
     format_value,
     front_metrics,
     model_kwargs,
@@ -218,6 +220,7 @@ def train_cell(
         }  # fmt: skip
         if cell["code"]["library_changes"]:
             cell["code"]["allowed_dirty"] = True
+    code = code_version()  # a resumed cell's later checkpoints may come from newer code than its first
     done = [point["step"] for point in cell["checkpoints"]]
     for step in (step for step in protocol.checkpoints if step > max(done, default=0)):
         load, timer = os.getloadavg()[0], Timer()
@@ -228,7 +231,7 @@ def train_cell(
         fronts, record = evaluate_checkpoint(model, task.env_id, task.seed, final, protocol)
         cell["checkpoints"].append(
             {"step": step, "train_seconds": cell["train_seconds"], "load_average": load, "final_protocol": final,
-             "protocol": record, **fronts, "finished_utc": utc_now()}
+             "protocol": record, **fronts, "code": code, "finished_utc": utc_now()}
         )  # fmt: skip
         if on_checkpoint is not None:
             on_checkpoint(cell, model)
@@ -331,9 +334,15 @@ def report(args: argparse.Namespace) -> None:
         "adapt at fewer preferences (see the module docstring); the last checkpoint uses the full protocol. "
         "Train s: training wall-clock to that checkpoint (evaluation excluded), mean over seeds.",
         "",
-        "Commits: "
+        "Commits (of the cells and of each checkpoint, where recorded): "
         + ", ".join(
-            sorted({c["code"]["commit"][:8] + (" (dirty)" if c["code"]["library_changes"] else "") for c in cells})
+            sorted(
+                {
+                    code["commit"][:8] + (" (dirty)" if code["library_changes"] else "")
+                    for c in cells
+                    for code in (c["code"], *(p["code"] for p in c["checkpoints"] if "code" in p))
+                }
+            )
         )
         + ".",  # fmt: skip
         "",

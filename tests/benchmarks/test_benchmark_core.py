@@ -60,3 +60,16 @@ def test_provenance_and_timer():
         with timer:
             sum(range(1000))
     assert timer.seconds > 0
+
+
+def test_code_version_is_that_of_the_library_run_not_of_the_working_directory(tmp_path, monkeypatch):
+    import subprocess
+
+    import sb3_prmorl
+
+    checkout = Path(sb3_prmorl.__file__).resolve().parents[1]
+    if not (checkout / ".git").exists():
+        pytest.skip("the library is not run from a git checkout")
+    expected = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"], capture_output=True, text=True)
+    monkeypatch.chdir(tmp_path)  # a benchmark run from elsewhere (a worktree on PYTHONPATH) records its own code
+    assert core.code_version()["commit"] == expected.stdout.strip() != ""
