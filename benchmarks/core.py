@@ -320,6 +320,9 @@ class BenchmarkData:
     :param paper_data: its kind for :func:`sb3_prmorl.paper_settings` (``"d4morl-amateur"``, ``"mosb:<env>"``)
     :param source: D4MORL: the PGMORL policy folder and the quality; MOSB: the kind (``"medium"``, ...)
     :param gap_variant: the preference-gap variant applied to the base set, if any
+    :param ref_point: the hypervolume reference point (``None``: the origin, the paper's); objectives that can be
+        negative need one below them, as morl-baselines takes -100 per objective for ``mo-hopper``
+    :param bc_scale: PRMORL's eta on this single-preference data where the paper gives none
     """
 
     name: str
@@ -328,6 +331,12 @@ class BenchmarkData:
     paper_data: str
     source: tuple[str, ...]
     gap_variant: str | None = None
+    ref_point: tuple[float, ...] | None = None
+    bc_scale: float | None = None
+
+    def reference(self, n_objectives: int) -> np.ndarray:
+        """The reference point as an array (the origin when none is set)."""
+        return np.zeros(n_objectives) if self.ref_point is None else np.asarray(self.ref_point, dtype=np.float64)
 
     @property
     def base(self) -> str:
@@ -355,7 +364,8 @@ class BenchmarkData:
         if method.paper:
             kwargs = paper_settings(method.policy, self.paper_data)
         elif self.is_mosb:
-            kwargs = {"theta": 1.0, "bc_scale": MOSB_BC_SCALE[self.env_id]}
+            eta = self.bc_scale if self.bc_scale is not None else MOSB_BC_SCALE[self.env_id]
+            kwargs = {"theta": 1.0, "bc_scale": eta}
         else:
             kwargs = {}
         return {**kwargs, **method.kwargs}
@@ -400,6 +410,13 @@ def _registry() -> dict[str, BenchmarkData]:
         for kind in ("medium", "medium-replay", "medium-expert"):
             name = f"mosb-{task}-{kind}"
             datasets[name] = BenchmarkData(name, env_id, 1e7, f"mosb:{env_id}", (kind,))
+    # Three objectives (mo-gymnasium's mo-hopper-v5: forward speed, jump height, -energy), single-preference SAC
+    # data in the MOSB layout; the energy objective is mostly negative, so the reference point is morl-baselines'.
+    for kind in ("medium", "medium-replay"):
+        name = f"hopper-3obj-{kind}"
+        datasets[name] = BenchmarkData(
+            name, "MO-Hopper-3obj-v5", 1e9, "mosb:MO-Hopper-3obj-v5", (kind,), ref_point=(-100.0,) * 3, bc_scale=0.1
+        )
     return datasets
 
 

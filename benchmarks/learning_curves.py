@@ -129,6 +129,7 @@ class CellTask:
     :param env_id: the env evaluated in
     :param model_kwargs: constructor arguments (:func:`core.model_kwargs`)
     :param protocol: checkpoints and evaluation
+    :param ref_point: the data's hypervolume reference point (``None``: the origin)
     """
 
     name: str
@@ -138,6 +139,7 @@ class CellTask:
     env_id: str
     model_kwargs: dict[str, Any]
     protocol: Protocol
+    ref_point: tuple[float, ...] | None = None
 
     @property
     def threads(self) -> int:
@@ -150,22 +152,22 @@ class CellTask:
         return done >= set(self.protocol.checkpoints)
 
 
-def evaluate_checkpoint(
-    model: Any, env_id: str, seed: int, final: bool, protocol: Protocol
-) -> tuple[dict[str, Any], dict[str, Any]]:
+def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
+    protocol, env_id, seed = task.protocol, task.env_id, task.seed
     preferences = grid_subset(model.n_objectives, protocol.preferences)
     record: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": protocol.episodes, "seed": seed}
     if protocol.max_steps is not None:
         record["max_steps"] = protocol.max_steps
+    if task.ref_point is not None:
+        record["ref_point"] = list(task.ref_point)
     fronts: dict[str, Any] = {}
     rollouts = {"max_steps": protocol.max_steps}
+    evaluation = {"n_episodes": protocol.episodes, "seed": seed, "ref_point": task.ref_point, **rollouts}
 
     def front(**kwargs: Any) -> dict[str, Any]:
         with Timer() as timer:
-            result = evaluate_pareto_front(
-                model, env_id, preferences, n_episodes=protocol.episodes, seed=seed, **rollouts, **kwargs
-            )
+            result = evaluate_pareto_front(model, env_id, preferences, **evaluation, **kwargs)
         return {**front_metrics(result), "seconds": timer.seconds}
 
     if not isinstance(model, PRMORL):
@@ -228,7 +230,7 @@ def train_cell(
             model.learn(step - model.num_timesteps, reset_num_timesteps=False)
         cell["train_seconds"] += timer.seconds
         final = step == max(protocol.checkpoints)
-        fronts, record = evaluate_checkpoint(model, task.env_id, task.seed, final, protocol)
+        fronts, record = evaluate_checkpoint(model, task, final)
         cell["checkpoints"].append(
             {"step": step, "train_seconds": cell["train_seconds"], "load_average": load, "final_protocol": final,
              "protocol": record, **fronts, "code": code, "finished_utc": utc_now()}
@@ -323,7 +325,9 @@ def report(args: argparse.Namespace) -> None:
     cells = CellStore(args.out / "cells").cells()
     datasets = sorted({cell["dataset"] for cell in cells})
     loaded = {name: load_named_dataset(name, args) for name in datasets}
-    behaviour = {name: behaviour_row(data, np.zeros(data.n_objectives))[1] for name, data in loaded.items()}
+    behaviour = {
+        name: behaviour_row(data, DATASETS[name].reference(data.n_objectives))[1] for name, data in loaded.items()
+    }
     lines = [
         "# Learning curves",
         "",
@@ -612,6 +616,7 @@ def main() -> None:
             env_id=DATASETS[name].env_id,
             model_kwargs=model_kwargs(method, DATASETS[name], args.diffusion_candidates),
             protocol=protocol,
+            ref_point=DATASETS[name].ref_point,
         )
         for name in args.datasets
         for method in args.methods

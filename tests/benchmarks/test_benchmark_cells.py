@@ -106,3 +106,13 @@ def test_ray_runs_a_raising_cell_once(embedded_dataset, tmp_path: Path, monkeypa
 def _fronts(cell: dict) -> list[dict]:
     """A cell's fronts less their timings."""
     return [{k: v for k, v in point["front"].items() if k != "seconds"} for point in cell["checkpoints"]]
+
+
+def test_a_cell_evaluates_against_the_data_reference_point(embedded_dataset) -> None:
+    protocol = dataclasses.replace(TINY, checkpoints=(2,))
+    at_origin = lc.train_cell(_task("bcp", protocol), embedded_dataset)
+    below = lc.train_cell(dataclasses.replace(_task("bcp", protocol), ref_point=(-100.0, -100.0)), embedded_dataset)
+    first, second = at_origin["checkpoints"][0], below["checkpoints"][0]
+    assert second["protocol"]["ref_point"] == [-100.0, -100.0] and "ref_point" not in first["protocol"]
+    assert first["front"]["mean_returns"] == second["front"]["mean_returns"]  # the same seeded policy and episodes
+    assert second["front"]["hypervolume"] > first["front"]["hypervolume"]

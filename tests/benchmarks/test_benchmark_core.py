@@ -73,3 +73,11 @@ def test_code_version_is_that_of_the_library_run_not_of_the_working_directory(tm
     expected = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"], capture_output=True, text=True)
     monkeypatch.chdir(tmp_path)  # a benchmark run from elsewhere (a worktree on PYTHONPATH) records its own code
     assert core.code_version()["commit"] == expected.stdout.strip() != ""
+
+
+def test_three_objective_data_have_a_reference_point_below_the_energy_objective():
+    data = core.DATASETS["hopper-3obj-medium-replay"]
+    assert data.env_id == "MO-Hopper-3obj-v5" and data.is_mosb
+    assert data.reference(3).tolist() == [-100.0, -100.0, -100.0]
+    assert core.DATASETS["halfcheetah-amateur"].reference(2).tolist() == [0.0, 0.0]
+    assert core.model_kwargs("mse", data, 5) == {"theta": 1.0, "bc_scale": 0.1}
