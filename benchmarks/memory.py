@@ -18,6 +18,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from core import provenance
+
 from sb3_prmorl._io import write_text_atomic
 
 RESULTS = Path(__file__).parent / "results"
@@ -76,7 +78,7 @@ def main() -> None:
         child = [sys.executable, __file__, "--child", str(path), "--policy", args.policy, "--steps", str(args.steps)]
         output = subprocess.run(child, check=True, capture_output=True, text=True).stdout
     result = {
-        "command": "python benchmarks/memory.py " + " ".join(sys.argv[1:]),
+        **provenance(),
         "policy": args.policy,
         **json.loads(output.strip().splitlines()[-1]),
     }

@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 import torch as th
+from core import provenance
 from torch import nn
 
 from sb3_prmorl._io import write_text_atomic
@@ -88,13 +89,13 @@ def main() -> None:
         batched.append(seconds_per_update(args.models, args.steps))
     ratio = args.models * statistics.median(single) / statistics.median(batched)
     result = {
+        **provenance(),
         "models": args.models,
         "threads": args.threads,
         "single_ms": [round(1000 * s, 2) for s in single],
         "batched_ms": [round(1000 * s, 2) for s in batched],
         "throughput_ratio_of_medians": round(ratio, 3),
-        "load_average": os.getloadavg(),
-        "torch": th.__version__,
+        "load_average_after": os.getloadavg(),
     }
     print(json.dumps(result, indent=1))
     write_text_atomic(args.out, json.dumps(result, indent=1))

@@ -21,7 +21,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from core import provenance
 
+from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.rollout import BatchedMOEnv, run_episodes
 
 BACKENDS = ("gymnasium", "mujoco")
@@ -84,9 +86,8 @@ def main() -> None:
     load = {"before": load_before, "after": os.getloadavg()[0]}
     print(f"1-minute load average {load['before']:.1f} before, {load['after']:.1f} after ({os.cpu_count()} CPUs)")
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        summary = {"cpu_count": os.cpu_count(), "load_average": load, "results": results}
-        args.out.write_text(json.dumps(summary, indent=2))
+        summary = {**provenance(), "load_average": load, "results": results}
+        write_text_atomic(args.out, json.dumps(summary, indent=2))
 
 
 if __name__ == "__main__":
