@@ -14,6 +14,7 @@ PAPER_SETTINGS: dict[str, Any] = {
     "learning_rate": 3e-4,
     "lr_decay_steps": 1_000_000,  # cosine decay over the paper's 1e6 gradient steps
     "policy_delay": 2,
+    "act_within_data_preferences": False,  # the paper acts at the preference given
 }
 
 #: eta of the paper on D4MORL data, per regulariser (the authors' code).

@@ -362,6 +362,9 @@ class PRMORLPolicy(OfflineMOPolicy):
     default_learning_rate: ClassVar[float] = 3e-4
     #: The default number of critic updates per actor update (the paper's 2).
     default_policy_delay: ClassVar[int] = 2
+    #: Whether a model trained at the behaviour preferences only (theta 0) acts within their range by default
+    #: (``PRMORL(act_within_data_preferences=None)``).
+    default_act_within_data_preferences: ClassVar[bool] = False
 
     def _build(self, lr_schedule: Schedule) -> None:
         # The condition is [state, w, w_bc] (or w_hat): one input more than the preference.
@@ -439,6 +442,10 @@ class DiffusionPolicy(PRMORLPolicy):
     # differs"). The paper's 3e-4 and 2 stay reachable through PAPER_SETTINGS.
     default_learning_rate = 1e-3
     default_policy_delay = 1
+    # Beyond the data's behaviour preferences its samples and the critic's pick fail (acting_range.py, 3 seeds,
+    # 21 x 2): acting at the nearest preference inside raised EU 2,155 -> 2,224 (HalfCheetah amateur) and
+    # 125 -> 142.5 (Swimmer) at -0.3% Hv on both.
+    default_act_within_data_preferences = True
 
     def __init__(self, *args: Any, n_action_candidates: int = 50, **kwargs: Any) -> None:
         self.n_action_candidates = n_action_candidates

@@ -73,7 +73,9 @@ class PRMORL(OfflineMOAlgorithm):
     :param act_within_data_preferences: act at each target preference with the networks given the nearest
         preference within the range of the data's behaviour preferences (per objective), keeping the target's
         ``w_bc``. Trained with theta 0, actor and critic have seen only those preferences; beyond them the
-        Diffusion policy's samples and its critic's pick fail (see the README, "Benchmarks")
+        Diffusion policy's samples and its critic's pick fail (see the README, "Benchmarks"). ``None`` (the
+        default) turns it on for a policy whose ``default_act_within_data_preferences`` says so (Diffusion)
+        when it trains at the behaviour preferences only (theta 0), and off otherwise
     :param use_bf16: run the network passes of training and acting under bfloat16 autocast (losses, optimiser
         state and parameters stay float32). ``None`` (the default) turns it on where bfloat16 is fast
         (:func:`sb3_prmorl.precision.bf16_is_fast`: a CPU with AMX or AVX512-BF16, a GPU of compute capability
@@ -118,7 +120,7 @@ class PRMORL(OfflineMOAlgorithm):
         ema_start: int = 1000,
         ema_every: int = 5,
         use_dataset_preferences: bool = False,
-        act_within_data_preferences: bool = False,
+        act_within_data_preferences: bool | None = None,
         use_bf16: bool | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
@@ -133,6 +135,9 @@ class PRMORL(OfflineMOAlgorithm):
             learning_rate = policy_class.default_learning_rate
         if policy_delay is None:
             policy_delay = policy_class.default_policy_delay
+        if act_within_data_preferences is None:
+            # With theta > 0 the networks train beyond the data's preferences, and clipping would undo that.
+            act_within_data_preferences = policy_class.default_act_within_data_preferences and theta == 0.0
         super().__init__(
             policy,
             env,

@@ -71,3 +71,22 @@ def test_the_onnx_graph_clips_as_predict_does(models, embedded_dataset, tmp_path
         None, {"observation": observations, "preference": OUTSIDE.astype(np.float32), "bc_weight": bc_weights}
     )
     np.testing.assert_allclose(actions, clipped.predict_batch(observations, OUTSIDE, bc_weights), atol=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("policy", "theta", "expected"),
+    [
+        ("DiffusionPolicy", 0.0, True),
+        ("DiffusionPolicy", 1.0, False),
+        ("MSEPolicy", 0.0, False),
+        ("CVAEPolicy", 0.0, False),
+    ],
+)
+def test_the_default_is_on_only_for_diffusion_trained_at_the_behaviour_preferences(
+    embedded_dataset, policy, theta, expected
+):
+    model = PRMORL(policy, dataset=embedded_dataset, theta=theta, policy_kwargs=small_policy_kwargs(policy))
+    assert model.act_within_data_preferences is expected
+    explicit = PRMORL(policy, dataset=embedded_dataset, theta=theta, act_within_data_preferences=not expected,
+                      policy_kwargs=small_policy_kwargs(policy))  # fmt: skip
+    assert explicit.act_within_data_preferences is (not expected)

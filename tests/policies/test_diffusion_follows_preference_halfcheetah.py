@@ -20,13 +20,15 @@ def front(model: PRMORL):
 def test_running_objective_rises_with_its_weight_and_training_beats_the_untrained_front(embedded_dataset):
     # Networks of 2 x 256 instead of the paper's sizes, and 10 candidates instead of 50, keep this test near half a
     # minute on one thread; the learning dynamics are the library's defaults (learning rate 1e-3, an actor update
-    # at every critic step).
+    # at every critic step). The networks' response to the preference is what is checked, over the whole simplex, so
+    # they act at the preference given: acting within the data's range (the default) would flatten it beyond w_1 0.62.
     model = PRMORL(
         "DiffusionPolicy",
         dataset=embedded_dataset,
         seed=0,
         device="cpu",
         n_action_candidates=10,
+        act_within_data_preferences=False,
         policy_kwargs={"critic_arch": (256, 256), "actor_kwargs": {"n_steps": 5, "n_layers": 2}},
     )
     untrained = front(model)
