@@ -333,7 +333,8 @@ def report(args: argparse.Namespace) -> None:
         "",
         f"Made by `benchmarks/learning_curves.py` from the cells in `{args.out.name}/cells/` (each records its "
         "command, commit, machine and per-checkpoint protocol). Hv in the paper's units (D4MORL HalfCheetah 1e6, "
-        "Swimmer 1e4, MOSB 1e7; B is the data's own front, D in the paper's MOSB table), mean ± std over seeds "
+        "Swimmer 1e4, MOSB 1e7; three-objective Hopper 1e9 against morl-baselines' reference point, -100 per "
+        "objective; B is the data's own front, D in the paper's MOSB table), mean ± std over seeds "
         "(n = seeds). PRMORL: adapted w_bc (Algorithm 2) unless the column says fixed; intermediate checkpoints "
         "adapt at fewer preferences (see the module docstring); the last checkpoint uses the full protocol. "
         "Train s: training wall-clock to that checkpoint (evaluation excluded), mean over seeds.",
@@ -521,7 +522,8 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
 def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], args: argparse.Namespace) -> None:
     """
     Each method's front at its last checkpoint (lowest seed; PRMORL adapted where it was) over the data's own
-    trajectory returns, one figure per two-objective dataset, as the paper's Figure 3.
+    trajectory returns, as the paper's Figure 3: one figure per two-objective dataset, and for three objectives
+    one per method (a 3-D view beside its three pairwise projections).
     """
     try:
         import matplotlib
@@ -530,15 +532,31 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
         import matplotlib.pyplot as plt
     except ImportError:
         return
+    from sb3_prmorl.plotting import plot_pareto_front
+
+    (args.out / "plots").mkdir(parents=True, exist_ok=True)
     for name, dataset in datasets.items():
-        if dataset.n_objectives != 2:
-            continue
-        figure, axis = plt.subplots(figsize=(6, 4.5))
-        axis.scatter(*dataset.trajectory_returns().T, s=4, c="0.75", linewidths=0, label="data (trajectory returns)")
         chosen: dict[str, dict[str, Any]] = {}
         for cell in sorted(cells, key=lambda c: c["seed"]):
             if cell["dataset"] == name and cell["method"] not in chosen:
                 chosen[cell["method"]] = cell
+        if dataset.n_objectives == 3:
+            for method, cell in chosen.items():
+                point = cell["checkpoints"][-1]
+                returns = np.asarray(point[main_variant(cell)]["mean_returns"])
+                figure = plot_pareto_front(
+                    returns,
+                    grid_subset(3, point["protocol"]["n_preferences"]),
+                    dataset.trajectory_returns(),
+                    path=args.out / "plots" / f"{name}_{method}_front.png",
+                    title=f"{name}: {METHODS[method].label} (seed {cell['seed']}, step {point['step']})",
+                )
+                plt.close(figure)
+            continue
+        if dataset.n_objectives != 2:
+            continue
+        figure, axis = plt.subplots(figsize=(6, 4.5))
+        axis.scatter(*dataset.trajectory_returns().T, s=4, c="0.75", linewidths=0, label="data (trajectory returns)")
         for method, cell in chosen.items():
             point = cell["checkpoints"][-1]
             returns = np.asarray(point[main_variant(cell)]["mean_returns"])
@@ -549,7 +567,6 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
         axis.legend(fontsize=7)
         axis.set_title(f"{name}: fronts over the data")
         figure.tight_layout()
-        (args.out / "plots").mkdir(parents=True, exist_ok=True)
         figure.savefig(args.out / "plots" / f"{name}_fronts.png", dpi=100)
         plt.close(figure)
 
