@@ -323,6 +323,9 @@ class BenchmarkData:
     :param ref_point: the hypervolume reference point (``None``: the origin, the paper's); objectives that can be
         negative need one below them, as morl-baselines takes -100 per objective for ``mo-hopper``
     :param bc_scale: PRMORL's eta on this single-preference data where the paper gives none
+    :param file_env_id: the env the SAC data were collected in, where it is not ``env_id``: one Hopper-v5 run
+        serves ``MO-Hopper-3obj-v5`` and, with the MOSB objectives recomputed, ``MOSB-Hopper-v5`` (same body,
+        termination and scalar reward)
     """
 
     name: str
@@ -333,6 +336,7 @@ class BenchmarkData:
     gap_variant: str | None = None
     ref_point: tuple[float, ...] | None = None
     bc_scale: float | None = None
+    file_env_id: str | None = None
 
     def reference(self, n_objectives: int) -> np.ndarray:
         """The reference point as an array (the origin when none is set)."""
@@ -376,13 +380,15 @@ class BenchmarkData:
         ``pgmorl`` when none is cached; MOSB files come from ``benchmarks/make_mosb_datasets.py``.
         """
         if self.is_mosb:
-            path = cache / f"{self.env_id}_{self.source[0]}.hdf5"
+            collected_in = self.file_env_id or self.env_id
+            path = cache / f"{collected_in}_{self.source[0]}.hdf5"
             if not path.is_file():
                 raise SystemExit(
-                    f"no {path}: make it with `python benchmarks/make_mosb_datasets.py --env {self.env_id} "
+                    f"no {path}: make it with `python benchmarks/make_mosb_datasets.py --env {collected_in} "
                     f"--kinds {self.source[0]} --out {cache}` (see that script for D4RL's budgets)"
                 )
-            dataset = load_d4rl(path)
+            objectives = "mosb" if self.file_env_id else None
+            dataset = load_d4rl(path, env_id=self.env_id, objectives=objectives)
         else:
             dataset = load_d4morl_dataset(self.env_id, *self.source, n_trajectories, pgmorl, cache)
         return preference_gap_variant(dataset, self.gap_variant) if self.gap_variant else dataset
@@ -409,7 +415,9 @@ def _registry() -> dict[str, BenchmarkData]:
         task = env_id.removeprefix("MOSB-").removesuffix("-v5").lower()
         for kind in ("medium", "medium-replay", "medium-expert"):
             name = f"mosb-{task}-{kind}"
-            datasets[name] = BenchmarkData(name, env_id, 1e7, f"mosb:{env_id}", (kind,))
+            # The Hopper data come from the three-objective Hopper's SAC run (the same Hopper-v5 agent and data).
+            file_env_id = "MO-Hopper-3obj-v5" if task == "hopper" else None
+            datasets[name] = BenchmarkData(name, env_id, 1e7, f"mosb:{env_id}", (kind,), file_env_id=file_env_id)
     # Three objectives (mo-gymnasium's mo-hopper-v5: forward speed, jump height, -energy), single-preference SAC
     # data in the MOSB layout; the energy objective is mostly negative, so the reference point is morl-baselines'.
     for kind in ("medium", "medium-replay"):

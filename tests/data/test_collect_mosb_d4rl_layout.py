@@ -112,3 +112,23 @@ def test_three_objective_hopper_data_train_adapt_and_evaluate(tmp_path):
     result = evaluate_pareto_front(model, preferences=lattice, n_episodes=1, max_steps=15)
     assert result.mean_returns.shape == (6, 3) and np.isfinite(result.hypervolume)
     assert np.isfinite(result.sparsity) and np.isfinite(result.expected_utility)
+
+
+def test_three_objective_hopper_data_read_as_mosb_hopper_match_that_env(tmp_path):
+    from sb3_prmorl.envs import make_env
+
+    path = collect_mosb(
+        "MO-Hopper-3obj-v5", "medium-replay", tmp_path / "h.hdf5", SACRecipe(train_timesteps=150, sac_kwargs=TINY_SAC)
+    )
+    dataset = load_d4rl(path, env_id="MOSB-Hopper-v5", objectives="mosb")
+    with h5py.File(path) as file:
+        qpos, qvel, actions = file["infos/qpos"][()], file["infos/qvel"][()], file["actions"][()]
+    env = make_env("MOSB-Hopper-v5")
+    env.reset(seed=0)
+    stepped = []
+    for state_qpos, state_qvel, action in zip(qpos, qvel, actions, strict=True):
+        env.unwrapped.set_state(state_qpos, state_qvel)
+        stepped.append(env.step(action)[1])
+    # The same Hopper-v5 body, so the MOSB env's own rewards are the recomputed objectives of the 3-objective data.
+    assert dataset.env_id == "MOSB-Hopper-v5" and dataset.n_objectives == 2
+    np.testing.assert_allclose(dataset.rewards, np.array(stepped), rtol=1e-5, atol=1e-5)
