@@ -138,6 +138,8 @@ def _plot_front_3d(
         panel.set_ylabel(names[axes[1]])
         if len(axes) == 3:
             panel.set_zlabel(names[axes[2]])
+            # Constrained layout does not see the 3-D labels; shrink the box so the z label stays off the next panel.
+            panel.set_box_aspect(None, zoom=0.85)
     if title:
         figure.suptitle(title)
     panels[0][0].legend(loc="best", fontsize="small")
