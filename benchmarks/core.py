@@ -247,6 +247,8 @@ METHODS: dict[str, Method] = {
     "mse-eta1": _prmorl("PRMORL MSE, eta 1", "MSEPolicy", "mse", bc_scale=1.0),
     # eta 1 keeps the actor within 0.034 (mean squared action distance) of the data at every w_bc: a middle way.
     "mse-eta0.1": _prmorl("PRMORL MSE, eta 0.1", "MSEPolicy", "mse", bc_scale=0.1),
+    # MOSB Hopper: eta 0.5 and 0.1 stayed below BC(P), the lower the further, so the probe goes the other way.
+    "mse-eta2": _prmorl("PRMORL MSE, eta 2", "MSEPolicy", "mse", bc_scale=2.0),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),

@@ -173,6 +173,7 @@ def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[s
     if not isinstance(model, PRMORL):
         fronts["front"] = front()
         return fronts, record
+    record["act_within_data_preferences"] = model.act_within_data_preferences  # its default changed once
     if model.policy_class.__name__ == "DiffusionPolicy":
         model.policy.n_action_candidates = (
             protocol.diffusion_final_candidates if final else protocol.diffusion_candidates
