@@ -44,7 +44,7 @@ def run_cell(dataset_name: str, method: str, seed: int, args: argparse.Namespace
     dataset = data.load(args.cache_data)
     model = PRMORL.load(model_path, dataset=dataset, device="cpu")
     if model.policy_class.__name__ == "DiffusionPolicy":
-        model.policy.n_action_candidates = args.diffusion_candidates
+        model.n_action_candidates = args.diffusion_candidates
     preferences = grid_subset(model.n_objectives, args.preferences)
     inside = in_behaviour_range(dataset)(preferences)
     cell: dict[str, Any] = {

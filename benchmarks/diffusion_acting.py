@@ -77,7 +77,7 @@ def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
         cell = new_cell(seed, args, args.steps, model_kwargs=kwargs, train_seconds=timer.seconds)
         store.save(name, cell)
         print(f"  seed {seed}: trained {args.steps} steps in {cell['train_seconds']:.0f} s", flush=True)
-    model.policy.n_action_candidates = args.candidates
+    model.n_action_candidates = args.candidates
     for precision in args.precisions:
         if precision in cell["fronts"]:
             continue

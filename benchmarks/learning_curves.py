@@ -175,10 +175,8 @@ def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[s
         return fronts, record
     record["act_within_data_preferences"] = model.act_within_data_preferences  # its default changed once
     if model.policy_class.__name__ == "DiffusionPolicy":
-        model.policy.n_action_candidates = (
-            protocol.diffusion_final_candidates if final else protocol.diffusion_candidates
-        )
-        record["n_action_candidates"] = model.policy.n_action_candidates
+        model.n_action_candidates = protocol.diffusion_final_candidates if final else protocol.diffusion_candidates
+        record["n_action_candidates"] = model.n_action_candidates
     fronts["fixed"] = front(bc_weight=model.default_bc_weight)
     if not protocol.adapt:
         return fronts, record
@@ -187,8 +185,7 @@ def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[s
         adapt_at = preferences[np.linspace(0, len(preferences) - 1, protocol.intermediate_adapt_preferences).round()
                                .astype(int)]  # fmt: skip
     with Timer() as timer:
-        model.bc_weights = None  # adapt afresh: an earlier checkpoint's weights belong to another policy
-        model.adapt_weight(env_id, adapt_at, seed=seed + 1, **rollouts)
+        model.adapt_weight(env_id, adapt_at, seed=seed + 1, replace=True, **rollouts)
     record.update(adapt_preferences=len(adapt_at), adapt_seconds=timer.seconds)
     fronts["adapted"] = front()
     fronts["adapted"]["bc_weights"] = model.bc_weights_for(preferences).round(4).tolist()

@@ -127,7 +127,7 @@ def measure(policy_name: str, dataset: Any, repeats: int, folder: Path) -> list[
                 np.abs(outputs["onnxruntime"] - outputs["torch_float32"]).max()
             )
         else:
-            row["n_action_candidates"] = model.policy.n_action_candidates
+            row["n_action_candidates"] = model.n_action_candidates
         print(json.dumps(row), flush=True)
         rows.append(row)
     return rows

@@ -53,12 +53,11 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
         with training:
             model.learn(args.every, reset_num_timesteps=False)
         with adapting:
-            model.bc_weights = None
             if args.adapt_candidates is not None:
-                model.policy.n_action_candidates = args.adapt_candidates
-            model.adapt_weight(seed=seed + 1)
+                model.n_action_candidates = args.adapt_candidates
+            model.adapt_weight(seed=seed + 1, replace=True)
             if args.adapt_candidates is not None:
-                model.policy.n_action_candidates = args.candidates
+                model.n_action_candidates = args.candidates
         with evaluating:
             front = evaluate_pareto_front(model, seed=seed)
         elapsed = time.perf_counter() - start

@@ -184,6 +184,21 @@ class PRMORL(OfflineMOAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
+    @property
+    def n_action_candidates(self) -> int:
+        """Actions the Diffusion policy samples per state when acting; a new value takes effect at once."""
+        return self.__dict__["n_action_candidates"]
+
+    @n_action_candidates.setter
+    def n_action_candidates(self, value: int) -> None:
+        if int(value) != value or value < 1:
+            raise ValueError(f"n_action_candidates must be a positive integer, got {value!r}")
+        # Kept in the instance dict under its own name, so that model files (SB3 saves ``__dict__``) and
+        # ``load(..., n_action_candidates=...)`` (which updates it) read and write it as a plain attribute.
+        self.__dict__["n_action_candidates"] = int(value)
+        if isinstance(getattr(self, "policy", None), DiffusionPolicy):
+            self.policy.n_action_candidates = int(value)
+
     def _policy_kwargs(self) -> dict[str, Any]:
         kwargs: dict[str, Any] = {"n_objectives": self.n_objectives, "n_critics": self.n_critics}
         if issubclass(self.policy_class, DiffusionPolicy):
@@ -404,15 +419,16 @@ class PRMORL(OfflineMOAlgorithm):
         n_iterations: int | None = None,
         n_trajectories: int | None = None,
         method: str = "gradient",
+        replace: bool = False,
         **kwargs: Any,
     ) -> np.ndarray:
         """
         Regularization Weight Adaptation (the paper's Algorithm 2): tune w_bc for each target preference from a few
         trajectories, all preferences' trajectories of an iteration in one batched rollout.
 
-        The weights are kept in :attr:`bc_weights` (merged with earlier adaptations, newer values winning at the
-        same preference), so that ``predict(obs, preference)`` uses them, interpolated between adapted
-        preferences; ``save``/``load`` keep them.
+        The weights are kept in :attr:`bc_weights` (merged with earlier adaptations unless ``replace``, newer
+        values winning at the same preference), so that ``predict(obs, preference)`` uses them, interpolated
+        between adapted preferences; ``save``/``load`` keep them.
 
         :param env: an env id or env; ``None`` uses the model's env, else the dataset's env id
         :param preference: one preference or one per row; ``None`` is the evaluation grid (101 for 2 objectives)
@@ -420,6 +436,8 @@ class PRMORL(OfflineMOAlgorithm):
         :param n_trajectories: trajectories K per preference and iteration (``None``: 10, the paper's)
         :param method: ``"gradient"`` (Algorithm 2), ``"oracle"`` (a grid of 20 weights, the best kept) or
             ``"fixed"`` (``fixed_weight=...`` everywhere)
+        :param replace: drop the weights of earlier adaptations rather than merge with them (after more training
+            they belong to another policy)
         :param kwargs: further options of :func:`sb3_prmorl.adaptation.adapt_bc_weights` (``seed``, the method's
             settings, the rollout settings)
         :return: the adapted w_bc, one per preference
@@ -435,7 +453,7 @@ class PRMORL(OfflineMOAlgorithm):
             **kwargs,
         )
         adapted = table.weights.copy()
-        if self.bc_weights is not None:
+        if self.bc_weights is not None and not replace:
             old = self.bc_weights
             # Keep the earlier preferences that this adaptation did not revisit.
             kept = ~np.any(np.all(np.isclose(old.preferences[:, None], table.preferences[None]), axis=2), axis=1)

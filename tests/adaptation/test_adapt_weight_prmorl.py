@@ -39,6 +39,14 @@ def test_adapted_weights_are_used_and_saved(model, tmp_path):
     np.testing.assert_array_equal(loaded.predict(obs, preferences)[0], model.predict(obs, preferences)[0])
 
 
+def test_replace_drops_earlier_weights(model):
+    model.bc_weights = None
+    model.adapt_weight(TOY_ENV_ID, [[0.2, 0.8], [0.7, 0.3]], method="fixed", fixed_weight=0.9)
+    model.adapt_weight(TOY_ENV_ID, [0.5, 0.5], method="fixed", fixed_weight=0.4, replace=True)
+    np.testing.assert_array_equal(model.bc_weights.preferences, [[0.5, 0.5]])
+    np.testing.assert_allclose(model.bc_weights.weights, [0.4])
+
+
 def test_oracle_picks_a_grid_weight(model):
     model.bc_weights = None
     weights = model.adapt_weight(TOY_ENV_ID, [[1.0, 0.0]], method="oracle", oracle_grid_size=4, oracle_episodes=2)
