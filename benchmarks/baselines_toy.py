@@ -16,13 +16,13 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
+from core import Timer
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
@@ -88,10 +88,10 @@ def main() -> None:
     for name, build in methods().items():
         runs: dict[str, list[float]] = {"w=[0,1]": [], "w=[1,0]": [], "mean over 11 w": [], "seconds": []}
         for seed in range(args.seeds):
-            start = time.perf_counter()
-            model = build(dataset, seed)
-            model.learn(args.steps, log_interval=0)
-            runs["seconds"].append(time.perf_counter() - start)
+            with Timer() as timer:
+                model = build(dataset, seed)
+                model.learn(args.steps, log_interval=0)
+            runs["seconds"].append(timer.seconds)
             values = utilities(model)
             runs["w=[0,1]"].append(float(values[0]))
             runs["w=[1,0]"].append(float(values[-1]))

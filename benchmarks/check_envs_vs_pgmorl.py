@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 import numpy as np
+from core import Timer
 
 from sb3_prmorl.data.pgmorl import load_pgmorl_policies
 from sb3_prmorl.envs import make_env
@@ -38,9 +38,9 @@ def check(folder: Path, env_id: str, solver_warmstart: bool) -> dict:
     def policy(obs: np.ndarray, rows: np.ndarray) -> np.ndarray:
         return policies.act(obs, index[rows])
 
-    start = time.perf_counter()
-    batch = run_episodes(env_id, policy, index, env_kwargs={"solver_warmstart": solver_warmstart})
-    seconds = time.perf_counter() - start
+    with Timer() as timer:
+        batch = run_episodes(env_id, policy, index, env_kwargs={"solver_warmstart": solver_warmstart})
+    seconds = timer.seconds
     env = make_env(env_id)
     default_warmstart = env.unwrapped.solver_warmstart
     env.close()

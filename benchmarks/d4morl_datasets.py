@@ -17,8 +17,9 @@ import argparse
 import os
 import platform
 import sys
-import time
 from pathlib import Path
+
+from core import Timer
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data.collect import collect_d4morl
@@ -53,9 +54,11 @@ def main() -> None:
         "",
     ]
     if args.timing_n > 0:
-        start = time.perf_counter()
-        timed = collect_d4morl("MO-HalfCheetah-v2", args.pgmorl / "HalfCheetah-v2", args.timing_n, quality="amateur")
-        seconds = time.perf_counter() - start
+        with Timer() as timer:
+            timed = collect_d4morl(
+                "MO-HalfCheetah-v2", args.pgmorl / "HalfCheetah-v2", args.timing_n, quality="amateur"
+            )
+        seconds = timer.seconds
         lines += [
             f"Collecting {args.timing_n} MO-HalfCheetah-v2 amateur trajectories ({timed.n_transitions} transitions, "
             f"policy loading included) took {seconds:.1f} s ({timed.n_transitions / seconds:,.0f} env steps/s).",
@@ -69,9 +72,9 @@ def main() -> None:
     ]
     for env_id, folder in (("MO-HalfCheetah-v2", "HalfCheetah-v2"), ("MO-Swimmer-v2", "Swimmer-v2")):
         for quality in ("amateur", "expert"):
-            start = time.perf_counter()
-            dataset = collect_d4morl(env_id, args.pgmorl / folder, args.n, quality=quality)
-            seconds = time.perf_counter() - start
+            with Timer() as timer:
+                dataset = collect_d4morl(env_id, args.pgmorl / folder, args.n, quality=quality)
+            seconds = timer.seconds
             path = save_dataset(dataset, args.cache / f"{env_id}_{args.n}_{quality}_uniform.h5")
             front = dataset.behaviour_front()
             value = hypervolume(front, [0.0] * dataset.n_objectives)

@@ -18,13 +18,12 @@ import argparse
 import json
 import os
 import statistics
-import time
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import torch as th
-from core import provenance
+from core import Timer, provenance
 from speed import synthetic_dataset
 
 import sb3_prmorl.envs  # noqa: F401  (registers the MO-* ids)
@@ -105,10 +104,10 @@ def main() -> None:
         run()  # warm-up: fills the env cache (creating 505 MuJoCo envs is not what is measured)
         timings[name] = []
         for _ in range(args.repeats):
-            start = time.perf_counter()
-            # Episodes can end early (a flipped cheetah terminates), so the steps are counted, not assumed.
-            steps[name] = run()
-            timings[name].append(time.perf_counter() - start)
+            with Timer() as timer:
+                # Episodes can end early (a flipped cheetah terminates), so the steps are counted, not assumed.
+                steps[name] = run()
+            timings[name].append(timer.seconds)
         median = statistics.median(timings[name])
         print(f"{name:>26}: median {median:.2f} s, {steps[name]:,} env steps, {steps[name] / median:,.0f} steps/s")
 

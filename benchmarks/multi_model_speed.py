@@ -19,11 +19,10 @@ import argparse
 import json
 import os
 import statistics
-import time
 from pathlib import Path
 
 import torch as th
-from core import provenance
+from core import Timer, provenance
 from torch import nn
 
 from sb3_prmorl._io import write_text_atomic
@@ -68,10 +67,10 @@ def seconds_per_update(models: int, steps: int) -> float:
 
     for _ in range(3):
         update()
-    start = time.perf_counter()
-    for _ in range(steps):
-        update()
-    return (time.perf_counter() - start) / steps
+    with Timer() as timer:
+        for _ in range(steps):
+            update()
+    return timer.seconds / steps
 
 
 def main() -> None:

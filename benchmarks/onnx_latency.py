@@ -25,7 +25,6 @@ import shlex
 import statistics
 import sys
 import tempfile
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 import onnxruntime
 import torch as th
-from core import code_version, machine_info
+from core import Timer, code_version, machine_info
 
 from sb3_prmorl import PRMORL, load_dataset
 from sb3_prmorl._io import write_text_atomic
@@ -112,9 +111,9 @@ def measure(policy_name: str, dataset: Any, repeats: int, folder: Path) -> list[
         times: dict[str, list[float]] = {name: [] for name in calls}
         for _ in range(repeats * (10 if batch == 1 else 1)):
             for name, call in calls.items():
-                start = time.perf_counter()
-                call()
-                times[name].append(time.perf_counter() - start)
+                with Timer() as timer:
+                    call()
+                times[name].append(timer.seconds)
         row: dict[str, Any] = {
             "policy": policy_name,
             "batch": batch,

@@ -43,7 +43,7 @@ import ray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from core import METHODS, CellStore, code_version, run_cells  # noqa: E402
+from core import METHODS, CellStore, Timer, code_version, run_cells  # noqa: E402
 from learning_curves import CellTask, Protocol, train_cell  # noqa: E402
 
 from sb3_prmorl import load_dataset  # noqa: E402
@@ -201,23 +201,23 @@ def main() -> None:
         done = threading.Event()
         killer = threading.Thread(target=kill_mid_cell, args=(log, node_id, raylet_pid, done, kills, args.kill_delay))
         killer.start()
-        started = time.perf_counter()
-        try:
-            run_cells(
-                tasks, dataset, logged_runner(log), stored_cells(cluster_store, stores), head,
-                modules=("learning_curves", __name__),
-            )  # fmt: skip
-        finally:
-            done.set()
-            killer.join()
-        report["cluster_seconds"] = time.perf_counter() - started
+        with Timer() as cluster:
+            try:
+                run_cells(
+                    tasks, dataset, logged_runner(log), stored_cells(cluster_store, stores), head,
+                    modules=("learning_curves", __name__),
+                )  # fmt: skip
+            finally:
+                done.set()
+                killer.join()
+        report["cluster_seconds"] = cluster.seconds
     finally:
         stop = subprocess.run([ray_cli, "stop", "--force"], capture_output=True, text=True)
         report["ray_stop"] = stop.stdout.strip().splitlines()[-1:] + stop.stderr.strip().splitlines()[-1:]
 
-    started = time.perf_counter()
-    run_cells(tasks, dataset, train_cell, stored_cells(serial_store, []))
-    report["serial_seconds"] = time.perf_counter() - started
+    with Timer() as serial:
+        run_cells(tasks, dataset, train_cell, stored_cells(serial_store, []))
+    report["serial_seconds"] = serial.seconds
 
     events = read_events(log)
     killed_pids = {kill["worker_pid"] for kill in kills}

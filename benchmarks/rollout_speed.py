@@ -17,11 +17,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
 from pathlib import Path
 
 import numpy as np
-from core import provenance
+from core import Timer, provenance
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.rollout import BatchedMOEnv, run_episodes
@@ -45,9 +44,9 @@ def measure(env_id: str, n_envs: int, steps: int, repeats: int, nthread: int) ->
         run_episodes(env_id, policy, seeds, max_steps=2, backend=backend, nthread=nthread)  # creates the envs
     for _ in range(repeats):
         for backend in BACKENDS:
-            start = time.perf_counter()
-            batch = run_episodes(env_id, policy, seeds, max_steps=steps, backend=backend, nthread=nthread)
-            rates[backend].append(float(batch.lengths.sum() / (time.perf_counter() - start)))
+            with Timer() as timer:
+                batch = run_episodes(env_id, policy, seeds, max_steps=steps, backend=backend, nthread=nthread)
+            rates[backend].append(float(batch.lengths.sum() / timer.seconds))
             lengths[backend] = float(batch.lengths.mean())
     return [
         {

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
-from core import provenance
+from core import Timer, provenance
 from torch.utils.flop_counter import FlopCounterMode
 
 from sb3_prmorl import PRMORL, MODataset
@@ -76,9 +76,9 @@ def steps_per_second(model: PRMORL, n_steps: int, repeats: int) -> list[float]:
     model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
     rates = []
     for _ in range(repeats):
-        start = time.perf_counter()
-        model.train(gradient_steps=n_steps, batch_size=model.batch_size)
-        rates.append(n_steps / (time.perf_counter() - start))
+        with Timer() as timer:
+            model.train(gradient_steps=n_steps, batch_size=model.batch_size)
+        rates.append(n_steps / timer.seconds)
     return rates
 
 
@@ -88,10 +88,10 @@ MATMUL_OPS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
 def launch_cost_us(calls: int = 20_000) -> float:
     """Microseconds per call of a one-element in-place add: the fixed cost of a kernel launch from Python."""
     x = th.zeros(1)
-    start = time.perf_counter()
-    for _ in range(calls):
-        x.add_(1.0)
-    return (time.perf_counter() - start) / calls * 1e6
+    with Timer() as timer:
+        for _ in range(calls):
+            x.add_(1.0)
+    return timer.seconds / calls * 1e6
 
 
 def step_profile(model: PRMORL, n_steps: int = 20) -> dict[str, float]:

@@ -27,7 +27,6 @@ import argparse
 import json
 import os
 import statistics
-import time
 from pathlib import Path
 
 import numpy as np
@@ -44,23 +43,25 @@ POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
 
 def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace) -> dict:
     """One seed's run: the seconds until the adapted front's Hv reaches ``behaviour_hv`` (``None``: never)."""
-    start = time.perf_counter()
-    kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
-    model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
+    total = Timer()  # construction, training, adaptation and evaluation
+    with total:
+        kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
+        model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
     tried = []
     while model.num_timesteps < args.max_steps:
         training, adapting, evaluating = Timer(), Timer(), Timer()
-        with training:
-            model.learn(args.every, reset_num_timesteps=False)
-        with adapting:
-            if args.adapt_candidates is not None:
-                model.n_action_candidates = args.adapt_candidates
-            model.adapt_weight(seed=seed + 1, replace=True)
-            if args.adapt_candidates is not None:
-                model.n_action_candidates = args.candidates
-        with evaluating:
-            front = evaluate_pareto_front(model, seed=seed)
-        elapsed = time.perf_counter() - start
+        with total:
+            with training:
+                model.learn(args.every, reset_num_timesteps=False)
+            with adapting:
+                if args.adapt_candidates is not None:
+                    model.n_action_candidates = args.adapt_candidates
+                model.adapt_weight(seed=seed + 1, replace=True)
+                if args.adapt_candidates is not None:
+                    model.n_action_candidates = args.candidates
+            with evaluating:
+                front = evaluate_pareto_front(model, seed=seed)
+        elapsed = total.seconds
         tried.append({
             "step": model.num_timesteps, "hypervolume": front.hypervolume, "seconds": elapsed,
             "train_seconds": training.seconds, "adapt_seconds": adapting.seconds,
