@@ -82,9 +82,13 @@ def load_named_dataset(name: str, args: argparse.Namespace) -> MODataset:
     return DATASETS[name].load(args.cache_data, args.pgmorl, args.n_trajectories)
 
 
-def grid_subset(n_objectives: int, n_preferences: int | None) -> np.ndarray:
-    """The evaluation grid, or ``n_preferences`` evenly spaced points of it (a cheaper screening protocol)."""
-    preferences = evaluation_preferences(n_objectives)
+def grid_subset(n_objectives: int, n_preferences: int | None, divisions: int | None = None) -> np.ndarray:
+    """
+    The evaluation grid, or ``n_preferences`` evenly spaced points of it (a cheaper screening protocol).
+
+    :param divisions: the grid's lattice divisions (``None``: the default grid, 101 points for 2 objectives)
+    """
+    preferences = evaluation_preferences(n_objectives, divisions)
     if n_preferences is None or n_preferences >= len(preferences):
         return preferences
     return preferences[np.linspace(0, len(preferences) - 1, n_preferences).round().astype(int)]
@@ -98,6 +102,7 @@ class Protocol:
     :param checkpoints: gradient steps at which to evaluate, ascending
     :param episodes: episodes per preference
     :param preferences: evenly spaced preferences of the grid (``None``: all of it)
+    :param divisions: lattice divisions of the grid (``None``: the default, 100 for 2 objectives, 13 for 3)
     :param adapt: PRMORL: evaluate again after weight adaptation
     :param intermediate_adapt_preferences: preferences adapted at intermediate checkpoints
     :param diffusion_candidates: actions the Diffusion policy samples per state at intermediate checkpoints
@@ -109,6 +114,7 @@ class Protocol:
     checkpoints: tuple[int, ...] = DEFAULT_CHECKPOINTS
     episodes: int = 5
     preferences: int | None = None
+    divisions: int | None = None
     adapt: bool = True
     intermediate_adapt_preferences: int = 21
     diffusion_candidates: int = 5
@@ -155,8 +161,10 @@ class CellTask:
 def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
     protocol, env_id, seed = task.protocol, task.env_id, task.seed
-    preferences = grid_subset(model.n_objectives, protocol.preferences)
+    preferences = grid_subset(model.n_objectives, protocol.preferences, protocol.divisions)
     record: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": protocol.episodes, "seed": seed}
+    if protocol.divisions is not None:
+        record["divisions"] = protocol.divisions
     if protocol.max_steps is not None:
         record["max_steps"] = protocol.max_steps
     if task.ref_point is not None:
@@ -584,6 +592,12 @@ def main() -> None:
     parser.add_argument("--n-trajectories", type=int, default=1000)
     parser.add_argument("--episodes", type=int, default=5, help="episodes per preference")
     parser.add_argument("--preferences", type=int, help="evenly spaced preferences of the grid (default: all 101)")
+    parser.add_argument(
+        "--divisions",
+        type=int,
+        help="lattice divisions of the grid (default: 100 for 2 objectives, 13 for 3; 24: 325 "
+        "preferences); give such cells their own --out",
+    )
     parser.add_argument("--no-adapt", action="store_true", help="PRMORL: evaluate the fixed w_bc front only")
     parser.add_argument("--intermediate-adapt-preferences", type=int, default=21)
     parser.add_argument("--diffusion-candidates", type=int, default=5, help="at intermediate checkpoints")
@@ -613,6 +627,7 @@ def main() -> None:
         checkpoints=tuple(args.checkpoints),
         episodes=args.episodes,
         preferences=args.preferences,
+        divisions=args.divisions,
         adapt=not args.no_adapt,
         intermediate_adapt_preferences=args.intermediate_adapt_preferences,
         diffusion_candidates=args.diffusion_candidates,

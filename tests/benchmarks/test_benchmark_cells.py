@@ -116,3 +116,10 @@ def test_a_cell_evaluates_against_the_data_reference_point(embedded_dataset) -> 
     assert second["protocol"]["ref_point"] == [-100.0, -100.0] and "ref_point" not in first["protocol"]
     assert first["front"]["mean_returns"] == second["front"]["mean_returns"]  # the same seeded policy and episodes
     assert second["front"]["hypervolume"] > first["front"]["hypervolume"]
+
+
+def test_a_cell_evaluates_on_the_grid_of_its_divisions(embedded_dataset) -> None:
+    protocol = dataclasses.replace(TINY, checkpoints=(2,), preferences=None, divisions=4)
+    point = lc.train_cell(_task("bcp", protocol), embedded_dataset)["checkpoints"][0]
+    assert point["protocol"]["n_preferences"] == 5 and point["protocol"]["divisions"] == 4
+    assert len(point["front"]["mean_returns"]) == 5  # w_1 in 0, 1/4, ..., 1
