@@ -271,6 +271,9 @@ METHODS: dict[str, Method] = {
     "diffusion-theta0-fp32": _prmorl(
         "PRMORL Diffusion, theta 0, float32", "DiffusionPolicy", "diffusion", theta=0.0, use_bf16=False
     ),
+    # eta 100 (the paper's) outweighs the normalised Q term 10 to 100 times (eps-loss 0.1 to 1): a screen of less.
+    "diffusion-eta10": _prmorl("PRMORL Diffusion, eta 10", "DiffusionPolicy", "diffusion", bc_scale=10.0),
+    "diffusion-eta1": _prmorl("PRMORL Diffusion, eta 1", "DiffusionPolicy", "diffusion", bc_scale=1.0),
     "bcp": Method("BC(P)", BCP, "MlpPolicy", "bcp"),
     "morvs": Method("MORvS(P)", MORvS, "MlpPolicy", "morvs"),
     "mocql": Method("MO-CQL", MOCQL, "MlpPolicy", "mocql"),
