@@ -18,6 +18,7 @@ import statistics
 from pathlib import Path
 
 import numpy as np
+from core import provenance
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.adaptation import adapt_bc_weights
@@ -45,6 +46,7 @@ def main() -> None:
         "seeds": args.seeds,
         "gradient": {},
         "gradient_unclipped": {},
+        **provenance(),
     }
     print(f"start: mean |w_bc - w_bc*| = {report['start_mean_error']:.3f}")
     for key, ratio_clip in (("gradient", 0.2), ("gradient_unclipped", None)):

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import Timer
+from core import Timer, provenance
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
@@ -115,6 +115,7 @@ def main() -> None:
         "behaviour_near_ends": behaviour,
         "optimum_mean_over_11_w": optimum,
         "methods": results,
+        **provenance(),
     }
     write_text_atomic(args.output, json.dumps(report, indent=2))
     print(f"wrote {args.output}")
