@@ -217,6 +217,7 @@ def adapt_bc_weights(
     model: PreferencePolicy,
     env: str | gym.Env | Any | None,
     preferences: np.ndarray | list[float] | None = None,
+    *,
     method: str = "gradient",
     seed: int = 0,
     **options: Any,

@@ -43,3 +43,6 @@ def test_bad_input_is_named():
         adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], ratio_clip=1.5)
     with pytest.raises(ValueError, match="n_trajectories >= 2"):
         adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], n_trajectories=1)
+    # Settings by position would bind to method and seed (as a benchmark once did): only names are taken.
+    with pytest.raises(TypeError, match="positional"):
+        adapt_bc_weights(PeakedModel(), TOY_ENV_ID, [[0.5, 0.5]], 3, 10)
