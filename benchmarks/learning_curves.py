@@ -94,6 +94,12 @@ def grid_subset(n_objectives: int, n_preferences: int | None, divisions: int | N
     return preferences[np.linspace(0, len(preferences) - 1, n_preferences).round().astype(int)]
 
 
+def checkpoint_preferences(point: dict[str, Any], n_objectives: int) -> np.ndarray:
+    """The evaluation preferences of a stored checkpoint, rebuilt from its protocol record."""
+    protocol = point["protocol"]
+    return grid_subset(n_objectives, protocol["n_preferences"], protocol.get("divisions"))
+
+
 @dataclass(frozen=True)
 class Protocol:
     """
@@ -299,12 +305,12 @@ def main_variant(cell: dict[str, Any]) -> str:
     return next(variant for variant in ("adapted", "front", "fixed") if variant in first)
 
 
-def front_eum(front: dict[str, Any], n_preferences: int) -> float:
-    """A front's EUM: as recorded, or for cells older than that record, from its mean returns."""
+def front_eum(front: dict[str, Any], point: dict[str, Any]) -> float:
+    """A front of checkpoint ``point``: its EUM as recorded, or for cells older than that record, from its returns."""
     if "expected_utility_max" in front:
         return front["expected_utility_max"]
     returns = np.asarray(front["mean_returns"])
-    return expected_utility_max(grid_subset(returns.shape[1], n_preferences), returns)
+    return expected_utility_max(checkpoint_preferences(point, returns.shape[1]), returns)
 
 
 def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tuple[str, str], dict[int, list]]:
@@ -316,7 +322,7 @@ def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tupl
             if key in point:
                 front = point[key]
                 row = (front["hypervolume"], front["sparsity"], front["expected_utility"], point["train_seconds"],
-                       front_eum(front, point["protocol"]["n_preferences"]))  # fmt: skip
+                       front_eum(front, point))  # fmt: skip
                 table.setdefault((cell["dataset"], cell["method"]), {}).setdefault(point["step"], []).append(row)
     return table
 
@@ -418,7 +424,7 @@ def utility_split_lines(
             continue
         point, variant = cell["checkpoints"][-1], main_variant(cell)
         returns = np.asarray(point[variant]["mean_returns"])
-        preferences = grid_subset(returns.shape[1], point["protocol"]["n_preferences"])
+        preferences = checkpoint_preferences(point, returns.shape[1])
         utility, mask = (preferences * returns).sum(axis=1), inside(preferences)
         label = f"{METHODS[cell['method']].label} ({variant}, step {point['step']})"
         for where, part in (("inside", mask), ("outside", ~mask)):
@@ -552,7 +558,7 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
                 returns = np.asarray(point[main_variant(cell)]["mean_returns"])
                 figure = plot_pareto_front(
                     returns,
-                    grid_subset(3, point["protocol"]["n_preferences"]),
+                    checkpoint_preferences(point, 3),
                     dataset.trajectory_returns(),
                     path=args.out / "plots" / f"{name}_{method}_front.png",
                     title=f"{name}: {METHODS[method].label} (seed {cell['seed']}, step {point['step']})",

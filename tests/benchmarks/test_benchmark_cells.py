@@ -8,6 +8,7 @@ import secrets
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
@@ -119,7 +120,13 @@ def test_a_cell_evaluates_against_the_data_reference_point(embedded_dataset) -> 
 
 
 def test_a_cell_evaluates_on_the_grid_of_its_divisions(embedded_dataset) -> None:
-    protocol = dataclasses.replace(TINY, checkpoints=(2,), preferences=None, divisions=4)
+    # 3 divisions, not 4: 5 evenly spaced points of the default 101 are the 4-division lattice itself.
+    protocol = dataclasses.replace(TINY, checkpoints=(2,), preferences=None, divisions=3)
     point = lc.train_cell(_task("bcp", protocol), embedded_dataset)["checkpoints"][0]
-    assert point["protocol"]["n_preferences"] == 5 and point["protocol"]["divisions"] == 4
-    assert len(point["front"]["mean_returns"]) == 5  # w_1 in 0, 1/4, ..., 1
+    assert point["protocol"]["n_preferences"] == 4 and point["protocol"]["divisions"] == 3
+    assert len(point["front"]["mean_returns"]) == 4
+    # The report rebuilds that grid from the record (EUM of cells older than its record, EU splits, 3-D plots).
+    np.testing.assert_allclose(lc.checkpoint_preferences(point, 2)[:, 0], [0.0, 1 / 3, 2 / 3, 1.0])
+    front = {key: value for key, value in point["front"].items() if key != "expected_utility_max"}
+    # Mean returns are stored to 3 decimals, so the rebuilt EUM is within 5e-4 of the recorded one.
+    assert lc.front_eum(front, point) == pytest.approx(point["front"]["expected_utility_max"], abs=5e-4)
