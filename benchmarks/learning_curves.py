@@ -10,7 +10,11 @@ Cheaper intermediate checkpoints: adapting at all 101 preferences costs 3,030 ep
 between two early checkpoints, so intermediate checkpoints adapt at ``--intermediate-adapt-preferences`` evenly
 spaced preferences and act at the others with the interpolated weight (``model.predict`` does that); the last
 checkpoint adapts at all 101. Diffusion acts with ``--diffusion-candidates`` candidates at intermediate
-checkpoints and ``--diffusion-final-candidates`` at the last. Each checkpoint records the protocol it used.
+checkpoints and ``--diffusion-final-candidates`` at the last; ``--diffusion-adapt-candidates`` makes its adaptation
+(six evaluations' worth of episodes) sample fewer. Each checkpoint records the protocol it used.
+
+A cell evaluated with ``--no-adapt`` gains the adapted front of its last checkpoint when the same command runs
+again without ``--no-adapt``: its stored model adapts and is evaluated there, and nothing is retrained.
 
 Cells are JSON files, ``<out>/cells/<dataset>_<method>_s<seed>.json``, written atomically after every
 checkpoint together with the model (``<cache>/<cell>.zip``), so an interrupted run resumes at its last
@@ -113,6 +117,7 @@ class Protocol:
     :param intermediate_adapt_preferences: preferences adapted at intermediate checkpoints
     :param diffusion_candidates: actions the Diffusion policy samples per state at intermediate checkpoints
     :param diffusion_final_candidates: the same at the last checkpoint
+    :param diffusion_adapt_candidates: the same while adapting (``None``: as the evaluation of that checkpoint)
     :param threads: torch threads (and the CPUs a Ray task reserves)
     :param max_steps: cut episodes after this many steps (smoke runs only; ``None``: the env's limit)
     """
@@ -125,6 +130,7 @@ class Protocol:
     intermediate_adapt_preferences: int = 21
     diffusion_candidates: int = 5
     diffusion_final_candidates: int = 50
+    diffusion_adapt_candidates: int | None = None
     threads: int = 1
     max_steps: int | None = None
 
@@ -159,51 +165,119 @@ class CellTask:
         return self.protocol.threads
 
     def is_complete(self, cell: dict[str, Any] | None) -> bool:
-        """Whether a stored cell has every checkpoint of the protocol."""
-        done = {point["step"] for point in (cell or {}).get("checkpoints", [])}
-        return done >= set(self.protocol.checkpoints)
+        """Whether a stored cell has every checkpoint of the protocol, and the last one's adapted front if asked."""
+        points = (cell or {}).get("checkpoints", [])
+        if not {point["step"] for point in points} >= set(self.protocol.checkpoints):
+            return False
+        return not self.lacks_final_adaptation(points)
+
+    def lacks_final_adaptation(self, points: list[dict[str, Any]]) -> bool:
+        """Whether the protocol adapts PRMORL's ``w_bc`` but the cell's last checkpoint has no adapted front."""
+        return bool(points) and self.protocol.adapt and METHODS[self.method].is_prmorl and "adapted" not in points[-1]
 
 
-def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[str, Any], dict[str, Any]]:
-    """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
-    protocol, env_id, seed = task.protocol, task.env_id, task.seed
+def checkpoint_protocol(model: Any, task: CellTask, final: bool) -> tuple[np.ndarray, dict[str, Any]]:
+    """
+    The evaluation preferences of a checkpoint and the record of its protocol; sets the number of actions a
+    Diffusion policy samples for it.
+    """
+    protocol = task.protocol
     preferences = grid_subset(model.n_objectives, protocol.preferences, protocol.divisions)
-    record: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": protocol.episodes, "seed": seed}
+    record: dict[str, Any] = {"n_preferences": len(preferences), "n_episodes": protocol.episodes, "seed": task.seed}
     if protocol.divisions is not None:
         record["divisions"] = protocol.divisions
     if protocol.max_steps is not None:
         record["max_steps"] = protocol.max_steps
     if task.ref_point is not None:
         record["ref_point"] = list(task.ref_point)
-    fronts: dict[str, Any] = {}
-    rollouts = {"max_steps": protocol.max_steps}
-    evaluation = {"n_episodes": protocol.episodes, "seed": seed, "ref_point": task.ref_point, **rollouts}
+    if isinstance(model, PRMORL):
+        record["act_within_data_preferences"] = model.act_within_data_preferences  # its default changed once
+        if model.policy_class.__name__ == "DiffusionPolicy":
+            model.n_action_candidates = protocol.diffusion_final_candidates if final else protocol.diffusion_candidates
+            record["n_action_candidates"] = model.n_action_candidates
+    return preferences, record
+
+
+def front_evaluator(model: Any, task: CellTask, preferences: np.ndarray) -> Callable[..., dict[str, Any]]:
+    """``front(**kwargs)``: the metrics of the model's front on the checkpoint's preferences, with its seconds."""
+    protocol = task.protocol
+    evaluation = {"n_episodes": protocol.episodes, "seed": task.seed, "ref_point": task.ref_point,
+                  "max_steps": protocol.max_steps}  # fmt: skip
 
     def front(**kwargs: Any) -> dict[str, Any]:
         with Timer() as timer:
-            result = evaluate_pareto_front(model, env_id, preferences, **evaluation, **kwargs)
+            result = evaluate_pareto_front(model, task.env_id, preferences, **evaluation, **kwargs)
         return {**front_metrics(result), "seconds": timer.seconds}
 
+    return front
+
+
+def evaluate_checkpoint(model: Any, task: CellTask, final: bool) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The fronts of one checkpoint (``fixed`` and ``adapted`` for PRMORL, ``front`` otherwise) and the protocol."""
+    preferences, record = checkpoint_protocol(model, task, final)
+    front = front_evaluator(model, task, preferences)
     if not isinstance(model, PRMORL):
-        fronts["front"] = front()
-        return fronts, record
-    record["act_within_data_preferences"] = model.act_within_data_preferences  # its default changed once
-    if model.policy_class.__name__ == "DiffusionPolicy":
-        model.n_action_candidates = protocol.diffusion_final_candidates if final else protocol.diffusion_candidates
-        record["n_action_candidates"] = model.n_action_candidates
-    fronts["fixed"] = front(bc_weight=model.default_bc_weight)
-    if not protocol.adapt:
-        return fronts, record
+        return {"front": front()}, record
+    fronts = {"fixed": front(bc_weight=model.default_bc_weight)}
+    if task.protocol.adapt:
+        fronts["adapted"] = adapted_front(model, task, preferences, final, record, front)
+    return fronts, record
+
+
+def complete_final_adaptation(model: PRMORL, task: CellTask, cell: dict[str, Any]) -> None:
+    """
+    Add the adapted front to the last checkpoint of a cell evaluated without adaptation, from its stored model,
+    with the protocol that evaluated its fixed front.
+    """
+    point = cell["checkpoints"][-1]
+    if model.num_timesteps != point["step"]:
+        raise SystemExit(
+            f"{task.name}: its model is at step {model.num_timesteps}, its last checkpoint at {point['step']}"
+        )
+    preferences, record = checkpoint_protocol(model, task, point["final_protocol"])
+    differs = {key: (point["protocol"].get(key), value) for key, value in record.items()
+               if point["protocol"].get(key) != value}  # fmt: skip
+    if differs:
+        raise SystemExit(
+            f"{task.name}: its step-{point['step']} front was evaluated with another protocol (stored, asked): "
+            f"{differs}; run with that protocol to add its adapted front"
+        )
+    adaptation: dict[str, Any] = {}
+    point["adapted"] = adapted_front(model, task, preferences, point["final_protocol"], adaptation,
+                                     front_evaluator(model, task, preferences))  # fmt: skip
+    point["protocol"].update(adaptation)
+    point["adapted_code"], point["adapted_utc"] = code_version(), utc_now()
+    print(f"  {task.name} @ {point['step']}: adapted Hv {point['adapted']['hypervolume']:.4g}", flush=True)
+
+
+def adapted_front(
+    model: PRMORL,
+    task: CellTask,
+    preferences: np.ndarray,
+    final: bool,
+    record: dict[str, Any],
+    front: Callable[..., dict[str, Any]],
+) -> dict[str, Any]:
+    """Adapt ``w_bc`` (Algorithm 2) for one checkpoint, noting how in ``record``, and evaluate the adapted front."""
+    protocol = task.protocol
     adapt_at = preferences
     if not final and protocol.intermediate_adapt_preferences < len(preferences):
         adapt_at = preferences[np.linspace(0, len(preferences) - 1, protocol.intermediate_adapt_preferences).round()
                                .astype(int)]  # fmt: skip
+    evaluating_candidates = model.n_action_candidates
+    diffusion = model.policy_class.__name__ == "DiffusionPolicy"
+    fewer = diffusion and protocol.diffusion_adapt_candidates is not None
+    if fewer:
+        model.n_action_candidates = protocol.diffusion_adapt_candidates
+        record["adapt_action_candidates"] = protocol.diffusion_adapt_candidates
     with Timer() as timer:
-        model.adapt_weight(env_id, adapt_at, seed=seed + 1, replace=True, **rollouts)
+        model.adapt_weight(task.env_id, adapt_at, seed=task.seed + 1, replace=True, max_steps=protocol.max_steps)
+    if fewer:
+        model.n_action_candidates = evaluating_candidates
     record.update(adapt_preferences=len(adapt_at), adapt_seconds=timer.seconds)
-    fronts["adapted"] = front()
-    fronts["adapted"]["bc_weights"] = model.bc_weights_for(preferences).round(4).tolist()
-    return fronts, record
+    result = front()
+    result["bc_weights"] = model.bc_weights_for(preferences).round(4).tolist()
+    return result
 
 
 def train_cell(
@@ -234,6 +308,10 @@ def train_cell(
         }  # fmt: skip
         if cell["code"]["library_changes"]:
             cell["code"]["allowed_dirty"] = True
+    if resume is not None and task.lacks_final_adaptation(cell["checkpoints"]):
+        complete_final_adaptation(model, task, cell)
+        if on_checkpoint is not None:
+            on_checkpoint(cell, model)
     code = code_version()  # a resumed cell's later checkpoints may come from newer code than its first
     done = [point["step"] for point in cell["checkpoints"]]
     for step in (step for step in protocol.checkpoints if step > max(done, default=0)):
@@ -300,9 +378,12 @@ def run_on_cluster(tasks: Sequence[CellTask], datasets: dict[str, MODataset], st
 
 
 def main_variant(cell: dict[str, Any]) -> str:
-    """The front a method is ranked by: PRMORL's adapted one (else its fixed one), a baseline's only one."""
-    first = cell["checkpoints"][0]
-    return next(variant for variant in ("adapted", "front", "fixed") if variant in first)
+    """
+    The front a method is ranked by: PRMORL's adapted one (else its fixed one), a baseline's only one; a cell whose
+    last checkpoint alone was adapted later is ranked by that one there.
+    """
+    last = cell["checkpoints"][-1]
+    return next(variant for variant in ("adapted", "front", "fixed") if variant in last)
 
 
 def front_eum(front: dict[str, Any], point: dict[str, Any]) -> float:
@@ -608,6 +689,9 @@ def main() -> None:
     parser.add_argument("--intermediate-adapt-preferences", type=int, default=21)
     parser.add_argument("--diffusion-candidates", type=int, default=5, help="at intermediate checkpoints")
     parser.add_argument("--diffusion-final-candidates", type=int, default=50, help="at the last checkpoint")
+    parser.add_argument(
+        "--diffusion-adapt-candidates", type=int, help="while adapting w_bc (default: as the evaluation)"
+    )
     parser.add_argument("--max-steps", type=int, help="cut episodes after this many steps (smoke runs only)")
     add_thread_option(parser)
     parser.add_argument(
@@ -638,6 +722,7 @@ def main() -> None:
         intermediate_adapt_preferences=args.intermediate_adapt_preferences,
         diffusion_candidates=args.diffusion_candidates,
         diffusion_final_candidates=args.diffusion_final_candidates,
+        diffusion_adapt_candidates=args.diffusion_adapt_candidates,
         threads=args.threads,
         max_steps=args.max_steps,
     )

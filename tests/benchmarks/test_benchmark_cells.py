@@ -52,6 +52,42 @@ def test_a_cell_runs_its_checkpoints_and_resumes_where_it_stopped(embedded_datas
     assert store.path(longer.name).read_text() == before
 
 
+def test_a_fixed_only_cell_gains_its_last_adapted_front_without_retraining(
+    embedded_dataset, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    store = core.CellStore(tmp_path / "cells")
+    fixed_only = _task("diffusion", dataclasses.replace(TINY, adapt=False, diffusion_final_candidates=3))
+    cell = lc.run_resumable(fixed_only, embedded_dataset, store, tmp_path)
+    assert fixed_only.is_complete(cell) and all("adapted" not in point for point in cell["checkpoints"])
+    fixed_front = cell["checkpoints"][-1]["fixed"]
+
+    sampled = []  # the candidates the policy samples at each adaptation rollout
+    adapt = lc.PRMORL.adapt_weight
+    adapting = dataclasses.replace(fixed_only, protocol=dataclasses.replace(fixed_only.protocol, adapt=True,
+                                                                           diffusion_adapt_candidates=1))  # fmt: skip
+    assert not adapting.is_complete(cell)
+    with monkeypatch.context() as patch:
+        patch.setattr(
+            lc.PRMORL,
+            "adapt_weight",
+            lambda model, *a, **k: sampled.append(model.n_action_candidates) or adapt(model, *a, **k),
+        )
+        patch.setattr(lc.PRMORL, "learn", lambda *a, **k: pytest.fail("a stored checkpoint is never retrained"))
+        cell = lc.run_resumable(adapting, embedded_dataset, store, tmp_path)
+    first, last = cell["checkpoints"]
+    assert "adapted" not in first and set(last) >= {"fixed", "adapted", "adapted_code"}
+    assert last["fixed"] == fixed_front  # the fixed front as it was
+    assert sampled == [1] and last["protocol"]["adapt_action_candidates"] == 1
+    assert last["protocol"]["n_action_candidates"] == 3 and last["protocol"]["adapt_preferences"] == 3
+    assert adapting.is_complete(store.load(adapting.name)) and lc.main_variant(cell) == "adapted"
+
+    other = dataclasses.replace(_task("mse", dataclasses.replace(TINY, adapt=False)), name="toy_other")
+    lc.run_resumable(other, embedded_dataset, store, tmp_path)
+    more_episodes = dataclasses.replace(other, protocol=dataclasses.replace(TINY, episodes=2))
+    with pytest.raises(SystemExit, match="another protocol .*n_episodes"):
+        lc.run_resumable(more_episodes, embedded_dataset, store, tmp_path)
+
+
 def test_a_cell_whose_model_is_gone_is_refused(embedded_dataset, tmp_path: Path) -> None:
     store = core.CellStore(tmp_path / "cells")
     task = _task("bcp", dataclasses.replace(TINY, checkpoints=(2,)))
