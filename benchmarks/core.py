@@ -251,6 +251,8 @@ METHODS: dict[str, Method] = {
     "mse-eta2": _prmorl("PRMORL MSE, eta 2", "MSEPolicy", "mse", bc_scale=2.0),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
+    # MSE gained on held-out data from an actor update at every critic step; CVAE keeps the paper's 2 until measured.
+    "cvae-delay1": _prmorl("PRMORL CVAE, policy_delay 1", "CVAEPolicy", "cvae", policy_delay=1),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
     "diffusion-paper": Method("PRMORL Diffusion, paper settings", PRMORL, "DiffusionPolicy", "diffusion", paper=True),
     "diffusion-theta0": _prmorl("PRMORL Diffusion, theta 0", "DiffusionPolicy", "diffusion", theta=0.0),
