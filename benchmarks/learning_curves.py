@@ -92,10 +92,14 @@ def grid_subset(n_objectives: int, n_preferences: int | None, divisions: int | N
 
     :param divisions: the grid's lattice divisions (``None``: the default grid, 101 points for 2 objectives)
     """
-    preferences = evaluation_preferences(n_objectives, divisions)
-    if n_preferences is None or n_preferences >= len(preferences):
-        return preferences
-    return preferences[np.linspace(0, len(preferences) - 1, n_preferences).round().astype(int)]
+    return evenly_spaced(evaluation_preferences(n_objectives, divisions), n_preferences)
+
+
+def evenly_spaced(points: np.ndarray, n: int | None) -> np.ndarray:
+    """``n`` evenly spaced rows of ``points``, first and last included (all of them for ``None`` or ``n >= len``)."""
+    if n is None or n >= len(points):
+        return points
+    return points[np.linspace(0, len(points) - 1, n).round().astype(int)]
 
 
 def checkpoint_preferences(point: dict[str, Any], n_objectives: int) -> np.ndarray:
@@ -260,14 +264,10 @@ def adapted_front(
 ) -> dict[str, Any]:
     """Adapt ``w_bc`` (Algorithm 2) for one checkpoint, noting how in ``record``, and evaluate the adapted front."""
     protocol = task.protocol
-    adapt_at = preferences
-    if not final and protocol.intermediate_adapt_preferences < len(preferences):
-        adapt_at = preferences[np.linspace(0, len(preferences) - 1, protocol.intermediate_adapt_preferences).round()
-                               .astype(int)]  # fmt: skip
-    evaluating_candidates = model.n_action_candidates
-    diffusion = model.policy_class.__name__ == "DiffusionPolicy"
-    fewer = diffusion and protocol.diffusion_adapt_candidates is not None
+    adapt_at = preferences if final else evenly_spaced(preferences, protocol.intermediate_adapt_preferences)
+    fewer = model.policy_class.__name__ == "DiffusionPolicy" and protocol.diffusion_adapt_candidates is not None
     if fewer:
+        evaluating_candidates = model.n_action_candidates
         model.n_action_candidates = protocol.diffusion_adapt_candidates
         record["adapt_action_candidates"] = protocol.diffusion_adapt_candidates
     with Timer() as timer:
