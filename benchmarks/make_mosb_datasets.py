@@ -3,7 +3,9 @@ Collect MOSB-style single-preference datasets (one SAC agent on the scalar rewar
 then read each back as a two-objective dataset and print its summary.
 
 The defaults follow D4RL's sizes loosely (a medium policy after 200k SAC steps, 1M transitions per rolled-out
-policy); on a 2-core CPU that is hours per env, so small budgets are for smoke runs only.
+policy); on a 2-core CPU that is hours per env, so small budgets are for smoke runs only. The run keeps a checkpoint
+(``<out>/<env>_sac_run.pt``, or ``--checkpoint``) every ``--eval-every`` SAC steps: the same command, run again
+after a cut, resumes there and writes the same files as an uninterrupted run.
 
 Usage::
 
@@ -41,8 +43,12 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("benchmarks/cache"))
+    parser.add_argument("--checkpoint", type=Path, help="the run's checkpoint (default: <out>/<env>_sac_run.pt)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    checkpoint = args.checkpoint or args.out / f"{args.env}_sac_run.pt"
+    if checkpoint.exists():
+        print(f"resuming from {checkpoint}")
     paths = collect_mosb_datasets(
         args.env,
         args.out,
@@ -56,6 +62,7 @@ def main() -> None:
             eval_every=args.eval_every,
             sac_kwargs=json.loads(args.sac_kwargs),
         ),
+        checkpoint=checkpoint,
     )
     for path in paths.values():
         summary = load_d4rl(path).summary()

@@ -13,18 +13,21 @@ also stores the env's own vector reward, which the converter's recomputation mus
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
+import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_prmorl.data.d4rl import save_d4rl
+from sb3_prmorl.data.sac_run_state import capture_run_state, load_run_state, restore_run_state, save_run_state
 from sb3_prmorl.envs import make_env
 from sb3_prmorl.version import __version__
 
@@ -113,6 +116,8 @@ class StopAtReturn(BaseCallback):
         self.target, self.every, self.seed, self.n_episodes = target, every, seed, n_episodes
         #: each evaluation's agent steps and mean return
         self.history: list[dict[str, float]] = []
+        #: whether an evaluation reached ``target``
+        self.reached = False
 
     def _on_step(self) -> bool:
         if self.num_timesteps % self.every:
@@ -128,7 +133,8 @@ class StopAtReturn(BaseCallback):
             returns.append(total)
         mean_return = float(np.mean(returns))
         self.history.append({"timesteps": self.num_timesteps, "mean_return": round(mean_return, 2)})
-        return mean_return < self.target
+        self.reached = mean_return >= self.target
+        return not self.reached
 
 
 def _rollout(model: Any, env_id: str, n_steps: int, seed: int, env_kwargs: dict[str, Any]) -> dict[str, np.ndarray]:
@@ -188,6 +194,7 @@ def collect_mosb(
     path: str | os.PathLike[str],
     recipe: SACRecipe | None = None,
     progress_bar: bool = False,
+    checkpoint: str | os.PathLike[str] | None = None,
 ) -> Path:
     """
     Train SAC on the scalar reward of a ``MOSB-*-v5`` env and write a D4RL-layout file of the chosen kind.
@@ -198,10 +205,14 @@ def collect_mosb(
         of the medium policy followed by ``n_steps`` of the same agent trained on to ``expert_timesteps``)
     :param path: the ``.hdf5`` file to write
     :param recipe: the SAC budget and seeds (``None``: :class:`SACRecipe`'s defaults)
-    :param progress_bar: show SAC's progress bar
+    :param progress_bar: show SAC's progress bar (one bar per ``eval_every`` steps)
+    :param checkpoint: a file that keeps the whole run (agent, replay buffer, env, random generators and the
+        transitions recorded so far) every ``eval_every`` SAC steps and after the medium rollouts; where it
+        exists, the collection resumes from it and writes the same data as a run that never stopped. It is
+        refused if made for another env, kinds or recipe, and removed once the data are written.
     :return: the path written
     """
-    return _collect(env_id, {kind: Path(path)}, recipe or SACRecipe(), progress_bar)[kind]
+    return _collect(env_id, {kind: Path(path)}, recipe or SACRecipe(), progress_bar, checkpoint)[kind]
 
 
 def collect_mosb_datasets(
@@ -210,6 +221,7 @@ def collect_mosb_datasets(
     kinds: tuple[str, ...] = MOSB_KINDS,
     recipe: SACRecipe | None = None,
     progress_bar: bool = False,
+    checkpoint: str | os.PathLike[str] | None = None,
 ) -> dict[str, Path]:
     """
     Several kinds from one SAC agent, as D4RL made them: the medium-replay buffer is the one that led to the
@@ -220,13 +232,52 @@ def collect_mosb_datasets(
     :param kinds: any of :data:`MOSB_KINDS`
     :param recipe: see :func:`collect_mosb`
     :param progress_bar: see :func:`collect_mosb`
+    :param checkpoint: see :func:`collect_mosb`
     :return: the path written for each kind
     """
     paths = {kind: Path(folder) / f"{env_id}_{kind}.hdf5" for kind in kinds}
-    return _collect(env_id, paths, recipe or SACRecipe(), progress_bar)
+    return _collect(env_id, paths, recipe or SACRecipe(), progress_bar, checkpoint)
 
 
-def _collect(env_id: str, paths: dict[str, Path], recipe: SACRecipe, progress_bar: bool) -> dict[str, Path]:
+def _fingerprint(env_id: str, kinds: list[str], recipe: SACRecipe) -> dict[str, str]:
+    """What decides a collection's data, as strings, to refuse resuming another collection's checkpoint."""
+    fields = {name: repr(value) for name, value in sorted(asdict(recipe).items())}
+    return {"env_id": env_id, "kinds": repr(sorted(kinds)), **fields}
+
+
+def _resume(checkpoint: Path, model: Any, fingerprint: dict[str, str]) -> dict[str, Any]:
+    state = load_run_state(checkpoint)
+    saved = json.loads(state["extra"]["fingerprint"])
+    differing = sorted(key for key in fingerprint.keys() | saved.keys() if fingerprint.get(key) != saved.get(key))
+    if differing:
+        raise ValueError(
+            f"{checkpoint}: checkpoint of another collection ("
+            + ", ".join(f"{key} {saved.get(key)} there, {fingerprint.get(key)} here" for key in differing)
+            + "); remove it or pass the same env, kinds and recipe"
+        )
+    return restore_run_state(model, state)
+
+
+def _train(model: Any, until: int, every: int, stop: StopAtReturn | None, progress_bar: bool, save: Any) -> None:
+    """
+    SAC's ``learn`` in runs that end at the multiples of ``every`` (where ``stop`` evaluates), with the run's
+    state saved after each, until ``until`` total steps or until ``stop`` reaches its target.
+    """
+    while model.num_timesteps < until:
+        steps = min(every - model.num_timesteps % every, until - model.num_timesteps)
+        model.learn(steps, callback=stop, reset_num_timesteps=False, progress_bar=progress_bar)
+        if stop is not None and stop.reached:
+            return
+        save()
+
+
+def _collect(
+    env_id: str,
+    paths: dict[str, Path],
+    recipe: SACRecipe,
+    progress_bar: bool,
+    checkpoint: str | os.PathLike[str] | None,
+) -> dict[str, Path]:
     from stable_baselines3 import SAC
 
     unknown = [kind for kind in paths if kind not in MOSB_KINDS]
@@ -237,6 +288,12 @@ def _collect(env_id: str, paths: dict[str, Path], recipe: SACRecipe, progress_ba
         raise ValueError(
             f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({recipe.train_timesteps})"
         )
+    restarting = [name for name in ("learning_rate", "action_noise") if callable(recipe.sac_kwargs.get(name))]
+    if restarting or recipe.sac_kwargs.get("action_noise") is not None:
+        raise ValueError(
+            "sac_kwargs: SAC trains in one learn call per eval_every steps, where a learning-rate schedule or "
+            "action noise would start again; pass a constant learning_rate and no action_noise"
+        )
     started = time.time()
     training = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     training.reset(seed=seed)
@@ -244,19 +301,52 @@ def _collect(env_id: str, paths: dict[str, Path], recipe: SACRecipe, progress_ba
     stop = None
     if recipe.target_return is not None:
         stop = StopAtReturn(make_env(env_id, **env_kwargs), recipe.target_return, recipe.eval_every, seed + 3)
-    model.learn(total_timesteps=recipe.train_timesteps, progress_bar=progress_bar, callback=stop)
-    medium_timesteps = model.num_timesteps
+    fingerprint = _fingerprint(env_id, list(paths), recipe)
+    progress: dict[str, Any] = {"stage": "medium", "seconds": 0.0, "started": started, "medium_timesteps": 0}
+    medium: dict[str, np.ndarray] | None = None
+    if checkpoint is not None and Path(checkpoint).exists():
+        extra = _resume(Path(checkpoint), model, fingerprint)
+        progress = json.loads(extra["progress"])
+        if stop is not None:
+            stop.history = progress["history"]
+        if extra["medium"]:
+            medium = {key: array.numpy() for key, array in extra["medium"].items()}
+    session_started = time.time()
+
+    def seconds() -> float:
+        """Collection time over every session so far."""
+        return progress["seconds"] + time.time() - session_started
+
+    def save() -> None:
+        if checkpoint is None:
+            return
+        saved = dict(progress, history=stop.history if stop is not None else [], seconds=seconds())
+        arrays = {key: torch.from_numpy(value) for key, value in (medium or {}).items()}
+        extra = {"fingerprint": json.dumps(fingerprint), "progress": json.dumps(saved), "medium": arrays}
+        save_run_state(checkpoint, capture_run_state(model, extra))
+
+    if progress["stage"] == "medium":
+        _train(model, recipe.train_timesteps, recipe.eval_every, stop, progress_bar, save)
+        progress["medium_timesteps"] = model.num_timesteps
+        if "medium" in paths or "medium-expert" in paths:
+            medium = _rollout(model, env_id, recipe.n_steps, seed + 1, env_kwargs)
+        progress["stage"] = "expert"
+        if "medium-expert" in paths:
+            save()
+    medium_timesteps = progress["medium_timesteps"]
     data: dict[str, dict[str, np.ndarray]] = {}
     if "medium-replay" in paths:
         data["medium-replay"] = training.take()
-    if "medium" in paths or "medium-expert" in paths:
-        data["medium"] = _rollout(model, env_id, recipe.n_steps, seed + 1, env_kwargs)
+    if medium is not None:
+        data["medium"] = medium
     if "medium-expert" in paths:
+        assert medium is not None
         training.recording = False  # the expert's training transitions are not part of the data
-        model.learn(total_timesteps=expert_timesteps - medium_timesteps, reset_num_timesteps=False)
+        _train(model, expert_timesteps, recipe.eval_every, None, progress_bar, save)
         expert = _rollout(model, env_id, recipe.n_steps, seed + 2, env_kwargs)
-        data["medium-expert"] = {key: np.concatenate((data["medium"][key], expert[key])) for key in expert}
+        data["medium-expert"] = {key: np.concatenate((medium[key], expert[key])) for key in expert}
     training.close()
+    collection_seconds = seconds()
     written = {}
     for kind, path in paths.items():
         arrays = data[kind]
@@ -275,8 +365,8 @@ def _collect(env_id: str, paths: dict[str, Path], recipe: SACRecipe, progress_ba
             "seed": seed,
             "sac_kwargs": {key: repr(value) for key, value in recipe.sac_kwargs.items()},
             "env_kwargs": {key: repr(value) for key, value in env_kwargs.items()},
-            "collection_seconds": round(time.time() - started, 2),
-            "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+            "collection_seconds": round(collection_seconds, 2),
+            "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(progress["started"])),
             "library_version": __version__,
         }
         written[kind] = save_d4rl(
@@ -294,4 +384,6 @@ def _collect(env_id: str, paths: dict[str, Path], recipe: SACRecipe, progress_ba
             metadata=metadata,
             extra={"infos/objectives": arrays["objectives"]},
         )
+    if checkpoint is not None:
+        Path(checkpoint).unlink(missing_ok=True)
     return written
