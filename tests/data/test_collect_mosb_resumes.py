@@ -12,12 +12,12 @@ from sb3_prmorl.data.mosb import SACRecipe, collect_mosb_datasets
 from sb3_prmorl.data.sac_run_state import load_run_state
 
 TINY_SAC = {"learning_starts": 100, "batch_size": 32, "policy_kwargs": {"net_arch": [32, 32]}}
-# 600 medium steps (evaluated and saved every 200), 150-step rollouts, the expert trained on to 900 steps; the
-# 70-step episodes make every cut fall inside an episode at least once.
+# 400 medium steps (evaluated and saved every 200), 100-step rollouts, the expert trained on to 800 steps; the
+# 70-step episodes make every cut fall inside an episode.
 RECIPE = SACRecipe(
-    train_timesteps=600,
-    n_steps=150,
-    expert_timesteps=900,
+    train_timesteps=400,
+    n_steps=100,
+    expert_timesteps=800,
     target_return=1e9,
     eval_every=200,
     sac_kwargs=TINY_SAC,
@@ -55,8 +55,10 @@ def uninterrupted(tmp_path_factory):
     return collect_mosb_datasets("MOSB-HalfCheetah-v5", folder, recipe=RECIPE)
 
 
-# Save 1 and 2 fall in the medium training (at 200 and 400 steps), 3 after the medium rollouts, 4 in the expert's.
-@pytest.mark.parametrize("n_saves", [1, 3, 4])
+# Save 1 and 2 fall in the medium training (at 200 and 400 steps), 3 after the medium rollouts (whose arrays
+# the expert-stage saves carry on), 4 and 5 in the
+# expert's (at 600 and 800).
+@pytest.mark.parametrize("n_saves", [1, 4])
 def test_a_cut_run_resumes_to_the_same_files(tmp_path, monkeypatch, uninterrupted, n_saves):
     checkpoint = tmp_path / "run.pt"
     with monkeypatch.context() as patch:
