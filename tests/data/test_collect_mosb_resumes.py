@@ -55,9 +55,8 @@ def uninterrupted(tmp_path_factory):
     return collect_mosb_datasets("MOSB-HalfCheetah-v5", folder, recipe=RECIPE)
 
 
-# Save 1 and 2 fall in the medium training (at 200 and 400 steps), 3 after the medium rollouts (whose arrays
-# the expert-stage saves carry on), 4 and 5 in the
-# expert's (at 600 and 800).
+# Saves 1 and 2 fall in the medium training (at 200 and 400 steps), 3 after the medium rollouts, 4 and 5 in the
+# expert's (at 600 and 800), whose checkpoints carry the medium rollouts on.
 @pytest.mark.parametrize("n_saves", [1, 4])
 def test_a_cut_run_resumes_to_the_same_files(tmp_path, monkeypatch, uninterrupted, n_saves):
     checkpoint = tmp_path / "run.pt"
