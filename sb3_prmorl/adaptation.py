@@ -24,7 +24,7 @@ from sb3_prmorl.rollout import (
     MAX_BATCH_EPISODES,
     PreferencePolicy,
     episode_seeds,
-    resolve_env_id,
+    resolve_env,
     rollout_preferences,
 )
 
@@ -190,6 +190,11 @@ class AdaptationRollouts:
     max_batch_episodes: int | None = MAX_BATCH_EPISODES
 
 
+def _rollout_options(rollouts: AdaptationRollouts, made_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The rollouts' settings, with the arguments the env was made with under those given."""
+    return {**asdict(rollouts), "env_kwargs": {**made_kwargs, **(rollouts.env_kwargs or {})}}
+
+
 #: The flat keyword of :func:`adapt_bc_weights` for each oracle setting.
 _ORACLE_KEYWORDS = {"oracle_grid_size": "grid_size", "oracle_episodes": "n_episodes"}
 
@@ -232,7 +237,8 @@ def adapt_bc_weights(
     :class:`AdaptationRollouts` (unused by ``"fixed"``, which runs no episodes).
 
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
-    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv`` (re-made by id with the arguments it was made
+        with, see :func:`~sb3_prmorl.rollout.resolve_env`); ``None`` uses ``model.env_id``
     :param preferences: target preferences; ``None`` is the evaluation grid (101 points for 2 objectives)
     :param method: ``"gradient"``, ``"oracle"`` or ``"fixed"``
     :param seed: seed of the weight draws and of the episode resets
@@ -318,7 +324,8 @@ def adapt_gradient(
     which keeps the returned weight one the policy was trained for.
 
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
-    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv`` (re-made by id with the arguments it was made
+        with, see :func:`~sb3_prmorl.rollout.resolve_env`); ``None`` uses ``model.env_id``
     :param preferences: target preferences; ``None`` is the evaluation grid (101 points for 2 objectives)
     :param settings: the method's settings (``None``: the paper's, :class:`GradientAdaptation`)
     :param rollouts: how the episodes run (``None``: :class:`AdaptationRollouts`'s defaults)
@@ -332,7 +339,8 @@ def adapt_gradient(
     start = default_bc_weight(model) if settings.init_mean is None else float(settings.init_mean)
     if not low <= start <= high:
         raise ValueError(f"init_mean must lie in [bc_weight_min, 1] = [{low}, {high}], got {start}")
-    env_id = resolve_env_id(env, model)
+    env_id, made_kwargs = resolve_env(env, model)
+    options = _rollout_options(rollouts, made_kwargs)
     n_iterations, n_trajectories = settings.n_iterations, settings.n_trajectories
     min_std, max_std = settings.std_bounds
     n_prefs, n_objectives = prefs.shape
@@ -355,7 +363,7 @@ def adapt_gradient(
             np.repeat(prefs, n_trajectories, axis=0),
             draws.numpy().reshape(-1),
             seeds[:, columns].reshape(-1),
-            **asdict(rollouts),
+            **options,
         ).returns.reshape(n_prefs, n_trajectories, n_objectives)
         utilities = np.einsum("pko,po->pk", returns, prefs)
         advantages = th.as_tensor(_normalised_advantages(utilities))
@@ -407,7 +415,8 @@ def adapt_oracle(
     adaptation could gain, at ``grid_size x n_episodes`` episodes per preference.
 
     :param model: the preference-conditioned model
-    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv`` (re-made by id with the arguments it was made
+        with, see :func:`~sb3_prmorl.rollout.resolve_env`); ``None`` uses ``model.env_id``
     :param preferences: target preferences; ``None`` is the evaluation grid
     :param settings: the grid (``None``: :class:`OracleAdaptation`'s defaults)
     :param rollouts: how the episodes run
@@ -418,7 +427,8 @@ def adapt_oracle(
     rollouts = rollouts or AdaptationRollouts()
     prefs = _target_preferences(model, preferences)
     low, high = _weight_range(model)
-    env_id = resolve_env_id(env, model)
+    env_id, made_kwargs = resolve_env(env, model)
+    options = _rollout_options(rollouts, made_kwargs)
     grid_size, n_episodes = settings.grid_size, settings.n_episodes
     n_prefs, n_objectives = prefs.shape
     grid = np.linspace(low, high, grid_size)
@@ -430,7 +440,7 @@ def adapt_oracle(
         np.repeat(prefs, grid_size * n_episodes, axis=0),
         np.tile(np.repeat(grid, n_episodes), n_prefs),
         np.repeat(seeds[:, None, :], grid_size, axis=1).reshape(-1),
-        **asdict(rollouts),
+        **options,
     ).returns.reshape(n_prefs, grid_size, n_episodes, n_objectives)
     utilities = np.einsum("pgeo,po->pg", returns, prefs) / n_episodes
     best = np.argmax(utilities, axis=1)

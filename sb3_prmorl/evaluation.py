@@ -36,7 +36,7 @@ from sb3_prmorl.rollout import (
     EVALUATION_STREAM,
     PreferencePolicy,
     episode_seeds,
-    resolve_env_id,
+    resolve_env,
     rollout_preferences,
 )
 
@@ -48,7 +48,7 @@ __all__ = [
     "episode_seeds",
     "evaluate_pareto_front",
     "resolve_bc_weights",
-    "resolve_env_id",
+    "resolve_env",
     "rollout_preferences",
 ]
 
@@ -256,7 +256,8 @@ def evaluate_pareto_front(
     candidate actions) come from a torch generator seeded from those seeds, so results are reproducible.
 
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
-    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv``; ``None`` uses ``model.env_id``
+    :param env: an env id, a Gymnasium env or an SB3 ``VecEnv`` (re-made by id with the arguments it was made
+        with, see :func:`~sb3_prmorl.rollout.resolve_env`); ``None`` uses ``model.env_id``
     :param preferences: the target preferences; ``None`` is the paper's grid (101 points for 2 objectives)
     :param n_episodes: episodes per preference (5 in the paper)
     :param bc_weight: ``w_bc`` per preference: ``None`` looks it up in the model's adapted table
@@ -273,7 +274,8 @@ def evaluate_pareto_front(
     """
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
-    env_id = resolve_env_id(env, model)
+    env_id, made_kwargs = resolve_env(env, model)
+    env_kwargs = {**made_kwargs, **(env_kwargs or {})}
     n_objectives = int(model.n_objectives)
     if preferences is None:
         preferences = evaluation_preferences(n_objectives)
@@ -298,6 +300,8 @@ def evaluate_pareto_front(
     metadata = {"env_id": env_id, "seed": int(seed), "n_episodes": int(n_episodes), "deterministic": deterministic}
     if max_steps is not None:
         metadata["max_steps"] = int(max_steps)
+    if env_kwargs:
+        metadata["env_kwargs"] = {key: repr(value) for key, value in env_kwargs.items()}
     return ParetoFrontResult.from_returns(
         preferences,
         batch.returns.reshape(len(preferences), n_episodes, n_objectives),

@@ -424,34 +424,66 @@ def _run(batch: BatchedMOEnv, policy: Policy, seeds: np.ndarray, record: bool, p
     return EpisodeBatch(returns=returns, lengths=lengths, trajectories=trajectories)
 
 
-def resolve_env_id(env: str | gymnasium.Env | Any | None, model: Any = None) -> str:
+def _spec(env: Any) -> Any:
+    """The Gymnasium spec of an env, of an SB3 ``VecEnv``'s first sub-env, or ``None``."""
+    spec = getattr(env, "spec", None)
+    if spec is None and hasattr(env, "envs"):
+        spec = getattr(env.envs[0], "spec", None)
+    if spec is None and hasattr(env, "get_attr"):
+        spec = env.get_attr("spec")[0]
+    return spec
+
+
+def _made_kwargs(spec: Any) -> dict[str, Any]:
+    """The keyword arguments ``gymnasium.make`` was given beyond the id's registered ones."""
+    try:
+        registered = gymnasium.spec(spec.id)
+    except gymnasium.error.Error:
+        return dict(spec.kwargs)
+    missing = object()
+    made = {}
+    for key, value in spec.kwargs.items():
+        default = registered.kwargs.get(key, missing)
+        try:
+            same = default is not missing and bool(default == value)
+        except (TypeError, ValueError):  # arrays and other values without one truth value
+            same = False
+        if not same:
+            made[key] = value
+    if spec.max_episode_steps != registered.max_episode_steps:
+        made["max_episode_steps"] = spec.max_episode_steps
+    return made
+
+
+def resolve_env(env: str | gymnasium.Env | Any | None, model: Any = None) -> tuple[str, dict[str, Any]]:
     """
-    The Gymnasium id to roll out in: the string itself, ``env.spec.id`` for a Gymnasium env, the first
-    sub-env's spec for an SB3 ``VecEnv``, or ``model.env_id`` when ``env`` is ``None``.
+    The Gymnasium id to roll out in, and the keyword arguments that make the same env again: the string itself;
+    ``env.spec.id`` for a Gymnasium env, with the arguments ``gymnasium.make`` got beyond the id's registered
+    ones (``gymnasium.make("MO-Hopper-3obj-v5", max_episode_steps=500)`` is re-made with its 500 steps;
+    wrappers added after ``make`` are not); the first sub-env's spec for an SB3 ``VecEnv``; or, when ``env`` is
+    ``None``, ``model.env_id``, with the arguments of the env the model was built with where it has that id.
 
     :param env: an env id, a Gymnasium env, an SB3 ``VecEnv`` or ``None``
-    :param model: the model, whose ``env_id`` is used when ``env`` is ``None``
-    :return: the env id
+    :param model: the model, whose ``env_id`` (and env) serve when ``env`` is ``None``
+    :return: the env id and its keyword arguments
     :raises ValueError: when no registered id can be found
     """
     if env is None:
         env_id = getattr(model, "env_id", None)
         if not env_id:
             raise ValueError("no env given and the model has no env_id; pass an env id or a Gymnasium env")
-        return str(env_id)
+        own = getattr(model, "env", None)
+        spec = _spec(own) if own is not None else None
+        return str(env_id), _made_kwargs(spec) if spec is not None and spec.id == env_id else {}
     if isinstance(env, str):
-        return env
-    spec = getattr(env, "spec", None)
-    if spec is None and hasattr(env, "envs"):
-        spec = getattr(env.envs[0], "spec", None)
-    if spec is None and hasattr(env, "get_attr"):
-        spec = env.get_attr("spec")[0]
+        return env, {}
+    spec = _spec(env)
     if spec is None or not getattr(spec, "id", None):
         raise ValueError(
             f"cannot find a registered Gymnasium id for {type(env).__name__}: create it with gymnasium.make "
             "or pass the env id as a string"
         )
-    return str(spec.id)
+    return str(spec.id), _made_kwargs(spec)
 
 
 def episode_seeds(seed: int, n_rows: int, n_episodes: int, stream: int = EVALUATION_STREAM) -> np.ndarray:

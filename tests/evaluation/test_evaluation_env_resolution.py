@@ -5,17 +5,17 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from sb3_prmorl.evaluation import evaluate_pareto_front, resolve_env_id
+from sb3_prmorl.evaluation import evaluate_pareto_front, resolve_env
 from sb3_prmorl.toy import TOY_ENV_ID, ScriptedModel
 
 
 def test_every_env_form_resolves_to_its_id():
     env = gym.make(TOY_ENV_ID)
     vec_env = DummyVecEnv([lambda: gym.make(TOY_ENV_ID)])
-    assert resolve_env_id(TOY_ENV_ID) == TOY_ENV_ID
-    assert resolve_env_id(env) == TOY_ENV_ID
-    assert resolve_env_id(vec_env) == TOY_ENV_ID
-    assert resolve_env_id(None, ScriptedModel()) == TOY_ENV_ID
+    assert resolve_env(TOY_ENV_ID) == (TOY_ENV_ID, {})
+    assert resolve_env(env) == (TOY_ENV_ID, {})
+    assert resolve_env(vec_env) == (TOY_ENV_ID, {})
+    assert resolve_env(None, ScriptedModel()) == (TOY_ENV_ID, {})
 
 
 def test_same_front_whatever_the_env_form():
@@ -30,6 +30,6 @@ def test_same_front_whatever_the_env_form():
 
 def test_unresolvable_env_is_named():
     with pytest.raises(ValueError, match="no env given"):
-        resolve_env_id(None, ScriptedModel(env_id=None))
+        resolve_env(None, ScriptedModel(env_id=None))
     with pytest.raises(ValueError, match="registered Gymnasium id"):
-        resolve_env_id(object())
+        resolve_env(object())
