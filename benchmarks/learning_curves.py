@@ -152,6 +152,8 @@ class CellTask:
     :param model_kwargs: constructor arguments (:func:`core.model_kwargs`)
     :param protocol: checkpoints and evaluation
     :param ref_point: the data's hypervolume reference point (``None``: the origin)
+    :param data_fingerprint: :meth:`~sb3_prmorl.data.MODataset.fingerprint` of the training data, recorded in
+        the cell; a stored cell made on other data is not extended
     """
 
     name: str
@@ -162,6 +164,7 @@ class CellTask:
     model_kwargs: dict[str, Any]
     protocol: Protocol
     ref_point: tuple[float, ...] | None = None
+    data_fingerprint: str | None = None
 
     @property
     def threads(self) -> int:
@@ -174,6 +177,11 @@ class CellTask:
         if not {point["step"] for point in points} >= set(self.protocol.checkpoints):
             return False
         return not self.lacks_final_adaptation(points)
+
+    def made_on_other_data(self, cell: dict[str, Any] | None) -> bool:
+        """Whether a stored cell records a fingerprint of its data that differs from this task's."""
+        recorded = (cell or {}).get("data_fingerprint")
+        return recorded is not None and recorded != self.data_fingerprint
 
     def lacks_final_adaptation(self, points: list[dict[str, Any]]) -> bool:
         """Whether the protocol adapts PRMORL's ``w_bc`` but the cell's last checkpoint has no adapted front."""
@@ -304,7 +312,8 @@ def train_cell(
         cell = {
             "cell": task.name, "dataset": task.dataset, "method": task.method, "label": spec.label, "seed": task.seed,
             "policy": spec.policy, "model_kwargs": task.model_kwargs, "n_trajectories": dataset.n_trajectories,
-            "env_id": task.env_id, **provenance(), "checkpoints": [], "train_seconds": 0.0,
+            "data_fingerprint": task.data_fingerprint, "env_id": task.env_id, **provenance(), "checkpoints": [],
+            "train_seconds": 0.0,
         }  # fmt: skip
         if cell["code"]["library_changes"]:
             cell["code"]["allowed_dirty"] = True
@@ -353,6 +362,23 @@ def run_resumable(task: CellTask, dataset: MODataset, store: CellStore, cache: P
         store.save(task.name, cell)
 
     return train_cell(task, dataset, resume, save)
+
+
+def cells_on_other_data(tasks: Sequence[CellTask], pending: Sequence[CellTask], store: CellStore) -> list[str]:
+    """
+    The complete cells whose recorded data fingerprint differs from their task's (kept, and named in the run's
+    output); an incomplete one would go on training on other data than it began with, so it is refused.
+
+    :raises SystemExit: naming the incomplete cells made on other data
+    """
+    elsewhere = [task for task in tasks if task.made_on_other_data(store.load(task.name))]
+    unfinished = [str(store.path(task.name)) for task in elsewhere if task in pending]
+    if unfinished:
+        raise SystemExit(
+            f"made on other data than the data here (their data fingerprints differ): {', '.join(unfinished)}; "
+            "move them away to rerun them on these data"
+        )
+    return [task.name for task in elsewhere]
 
 
 def run_on_cluster(tasks: Sequence[CellTask], datasets: dict[str, MODataset], store: CellStore, address: str) -> None:
@@ -728,6 +754,7 @@ def main() -> None:
     )
     store = CellStore(args.out / "cells")
     datasets = {name: load_named_dataset(name, args) for name in args.datasets}
+    fingerprints = {name: dataset.fingerprint() for name, dataset in datasets.items()}
     tasks = [
         CellTask(
             name=f"{name}_{method}_s{seed}",
@@ -738,13 +765,17 @@ def main() -> None:
             model_kwargs=model_kwargs(method, DATASETS[name], args.diffusion_candidates),
             protocol=protocol,
             ref_point=DATASETS[name].ref_point,
+            data_fingerprint=fingerprints[name],
         )
         for name in args.datasets
         for method in args.methods
         for seed in args.seeds
     ]
     pending = [task for task in tasks if not task.is_complete(store.load(task.name))]
+    elsewhere = cells_on_other_data(tasks, pending, store)
     print(f"{len(tasks) - len(pending)} of {len(tasks)} cells complete; {len(pending)} to run", flush=True)
+    if elsewhere:
+        print(f"complete, but made on other data: {', '.join(elsewhere)}", flush=True)
     if args.ray:
         run_on_cluster(pending, datasets, store, args.ray)
     else:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -287,6 +288,26 @@ class MODataset:
                 )
             if not np.all(np.isfinite(self.behaviour_preferences)) or np.any(self.behaviour_preferences < 0):
                 raise DatasetError(f"{source}: 'preference' contains NaN, inf or negative entries")
+
+    def fingerprint(self) -> str:
+        """
+        A SHA-256 of the data's content (every array, in its dtype and shape, and the env id; not the metadata),
+        as hex: equal for the same data whatever file format they came from, different after any change of a
+        value. Benchmarks record it to tell results made on other data apart.
+        """
+        digest = hashlib.sha256(str(self.env_id).encode())
+        for name in (
+            "observations", "actions", "rewards", "next_observations", "terminals", "timeouts",
+            "trajectory_lengths", "behaviour_preferences", "action_low", "action_high",
+        ):  # fmt: skip
+            array = getattr(self, name)
+            if array is None:
+                digest.update(f"{name}:none".encode())
+                continue
+            array = np.ascontiguousarray(array)
+            digest.update(f"{name}:{array.dtype.str}:{array.shape}".encode())
+            digest.update(array.tobytes())
+        return digest.hexdigest()
 
     def summary(self) -> dict[str, Any]:
         """Sizes, per-objective return ranges and the behaviour front's size, as a JSON-compatible dict."""

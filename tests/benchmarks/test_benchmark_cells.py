@@ -166,3 +166,20 @@ def test_a_cell_evaluates_on_the_grid_of_its_divisions(embedded_dataset) -> None
     front = {key: value for key, value in point["front"].items() if key != "expected_utility_max"}
     # Mean returns are stored to 3 decimals, so the rebuilt EUM is within 5e-4 of the recorded one.
     assert lc.front_eum(front, point) == pytest.approx(point["front"]["expected_utility_max"], abs=5e-4)
+
+
+def test_a_cell_records_its_data_and_is_not_extended_on_other_data(embedded_dataset, tmp_path: Path) -> None:
+    store = core.CellStore(tmp_path / "cells")
+    short = dataclasses.replace(
+        _task("bcp", dataclasses.replace(TINY, checkpoints=(2,))), data_fingerprint=embedded_dataset.fingerprint()
+    )
+    cell = lc.run_resumable(short, embedded_dataset, store, tmp_path)
+    assert cell["data_fingerprint"] == embedded_dataset.fingerprint()
+    assert lc.cells_on_other_data([short], [], store) == []
+
+    regenerated = dataclasses.replace(short, data_fingerprint="0" * 64)
+    # Complete: kept and named; one more checkpoint would train on: refused, naming the file.
+    assert lc.cells_on_other_data([regenerated], [], store) == [short.name]
+    longer = dataclasses.replace(regenerated, protocol=TINY)
+    with pytest.raises(SystemExit, match=f"made on other data .*{short.name}.json"):
+        lc.cells_on_other_data([longer], [longer], store)
