@@ -17,6 +17,7 @@ import json
 import os
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -258,7 +259,9 @@ def _resume(checkpoint: Path, model: Any, fingerprint: dict[str, str]) -> dict[s
     return restore_run_state(model, state)
 
 
-def _train(model: Any, until: int, every: int, stop: StopAtReturn | None, progress_bar: bool, save: Any) -> None:
+def _train(
+    model: Any, until: int, every: int, stop: StopAtReturn | None, progress_bar: bool, save: Callable[[], None]
+) -> None:
     """
     SAC's ``learn`` in runs that end at the multiples of ``every`` (where ``stop`` evaluates), with the run's
     state saved after each, until ``until`` total steps or until ``stop`` reaches its target.
