@@ -364,15 +364,16 @@ def run_resumable(task: CellTask, dataset: MODataset, store: CellStore, cache: P
     return train_cell(task, dataset, resume, save)
 
 
-def cells_on_other_data(tasks: Sequence[CellTask], pending: Sequence[CellTask], store: CellStore) -> list[str]:
+def cells_on_other_data(tasks: Sequence[CellTask], stored: dict[str, Any], store: CellStore) -> list[str]:
     """
     The complete cells whose recorded data fingerprint differs from their task's (kept, and named in the run's
     output); an incomplete one would go on training on other data than it began with, so it is refused.
 
+    :param stored: each task's stored cell (``None`` where it has none), by task name
     :raises SystemExit: naming the incomplete cells made on other data
     """
-    elsewhere = [task for task in tasks if task.made_on_other_data(store.load(task.name))]
-    unfinished = [str(store.path(task.name)) for task in elsewhere if task in pending]
+    elsewhere = [task for task in tasks if task.made_on_other_data(stored[task.name])]
+    unfinished = [str(store.path(task.name)) for task in elsewhere if not task.is_complete(stored[task.name])]
     if unfinished:
         raise SystemExit(
             f"made on other data than the data here (their data fingerprints differ): {', '.join(unfinished)}; "
@@ -771,8 +772,9 @@ def main() -> None:
         for method in args.methods
         for seed in args.seeds
     ]
-    pending = [task for task in tasks if not task.is_complete(store.load(task.name))]
-    elsewhere = cells_on_other_data(tasks, pending, store)
+    stored = {task.name: store.load(task.name) for task in tasks}
+    pending = [task for task in tasks if not task.is_complete(stored[task.name])]
+    elsewhere = cells_on_other_data(tasks, stored, store)
     print(f"{len(tasks) - len(pending)} of {len(tasks)} cells complete; {len(pending)} to run", flush=True)
     if elsewhere:
         print(f"complete, but made on other data: {', '.join(elsewhere)}", flush=True)

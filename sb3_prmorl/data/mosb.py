@@ -291,8 +291,7 @@ def _collect(
         raise ValueError(
             f"expert_timesteps ({expert_timesteps}) must exceed train_timesteps ({recipe.train_timesteps})"
         )
-    restarting = [name for name in ("learning_rate", "action_noise") if callable(recipe.sac_kwargs.get(name))]
-    if restarting or recipe.sac_kwargs.get("action_noise") is not None:
+    if callable(recipe.sac_kwargs.get("learning_rate")) or recipe.sac_kwargs.get("action_noise") is not None:
         raise ValueError(
             "sac_kwargs: SAC trains in one learn call per eval_every steps, where a learning-rate schedule or "
             "action noise would start again; pass a constant learning_rate and no action_noise"

@@ -145,7 +145,7 @@ def restore_run_state(model: Any, state: dict[str, Any]) -> dict[str, Any]:
     scalars = json.loads(state["scalars"])
     monitor, recorder, time_limit, env = _wrappers(model)
     # A fresh Monitor refuses to step before a reset; the reset's effects are then overwritten.
-    model._last_obs = model.env.reset()
+    model.env.reset()
     model.policy.load_state_dict(state["policy"])
     model.actor.optimizer.load_state_dict(state["actor_optimizer"])
     model.critic.optimizer.load_state_dict(state["critic_optimizer"])

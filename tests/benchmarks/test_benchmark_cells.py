@@ -175,11 +175,12 @@ def test_a_cell_records_its_data_and_is_not_extended_on_other_data(embedded_data
     )
     cell = lc.run_resumable(short, embedded_dataset, store, tmp_path)
     assert cell["data_fingerprint"] == embedded_dataset.fingerprint()
-    assert lc.cells_on_other_data([short], [], store) == []
+    stored = {short.name: store.load(short.name)}
+    assert lc.cells_on_other_data([short], stored, store) == []
 
     regenerated = dataclasses.replace(short, data_fingerprint="0" * 64)
     # Complete: kept and named; one more checkpoint would train on: refused, naming the file.
-    assert lc.cells_on_other_data([regenerated], [], store) == [short.name]
+    assert lc.cells_on_other_data([regenerated], stored, store) == [short.name]
     longer = dataclasses.replace(regenerated, protocol=TINY)
     with pytest.raises(SystemExit, match=f"made on other data .*{short.name}.json"):
-        lc.cells_on_other_data([longer], [longer], store)
+        lc.cells_on_other_data([longer], stored, store)
