@@ -24,24 +24,39 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import DATASETS, METHODS, CellStore, Timer, add_thread_option, format_value, provenance, require_clean_tree
+from core import (
+    DATASETS,
+    METHODS,
+    CellStore,
+    Timer,
+    add_thread_option,
+    format_value,
+    made_on_other_data,
+    provenance,
+    require_clean_tree,
+)
 from learning_curves import grid_subset, in_behaviour_range
 
-from sb3_prmorl import PRMORL, evaluate_pareto_front
+from sb3_prmorl import PRMORL, MODataset, evaluate_pareto_front
 from sb3_prmorl._io import write_text_atomic
 
 
-def run_cell(dataset_name: str, method: str, seed: int, args: argparse.Namespace, store: CellStore) -> None:
+def run_cell(
+    dataset_name: str, dataset: MODataset, method: str, seed: int, args: argparse.Namespace, store: CellStore
+) -> None:
     """Evaluate one model as trained and acting within the data's preferences."""
     name = f"{dataset_name}_{method}_s{seed}"
-    if store.load(name) is not None:
+    fingerprint = dataset.fingerprint()
+    stored = store.load(name)
+    if stored is not None:
+        if made_on_other_data(stored, fingerprint):
+            print(f"  {name}: kept, but made on other data than these (its data fingerprint differs)", flush=True)
         return
     model_path = args.models / f"{name}.zip"
     if not model_path.is_file():
         print(f"  {name}: no model {model_path}, skipped", flush=True)
         return
     data = DATASETS[dataset_name]
-    dataset = data.load(args.cache_data)
     model = PRMORL.load(model_path, dataset=dataset, device="cpu")
     if model.policy_class.__name__ == "DiffusionPolicy":
         model.n_action_candidates = args.diffusion_candidates
@@ -49,7 +64,8 @@ def run_cell(dataset_name: str, method: str, seed: int, args: argparse.Namespace
     inside = in_behaviour_range(dataset)(preferences)
     cell: dict[str, Any] = {
         "cell": name, "dataset": dataset_name, "method": method, "seed": seed, "model": str(model_path),
-        "model_steps": model.num_timesteps, "adapted": model.bc_weights is not None, **provenance(),
+        "model_steps": model.num_timesteps, "adapted": model.bc_weights is not None, "data_fingerprint": fingerprint,
+        **provenance(),
         "protocol": {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed,
                      "n_action_candidates": getattr(model.policy, "n_action_candidates", None)},
         "data_preference_range": model.data_preference_range,
@@ -118,10 +134,11 @@ def main() -> None:
         require_clean_tree(args.allow_dirty)
         th.set_num_threads(args.threads)
         store = CellStore(args.out / "cells")
-        for dataset in args.datasets:
+        for name in args.datasets:
+            dataset = DATASETS[name].load(args.cache_data)
             for method in args.methods:
                 for seed in args.seeds:
-                    run_cell(dataset, method, seed, args, store)
+                    run_cell(name, dataset, method, seed, args, store)
     report(args)
 
 

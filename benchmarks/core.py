@@ -134,6 +134,18 @@ class CellStore:
         return [json.loads(path.read_text()) for path in sorted(self.folder.glob("*.json"))]
 
 
+def made_on_other_data(cell: dict[str, Any] | None, fingerprint: str | None) -> bool:
+    """
+    Whether a stored cell records a data fingerprint that differs from ``fingerprint`` (a cell older than the
+    fingerprints records none, and is taken as made on these data).
+
+    :param cell: a stored cell, or ``None``
+    :param fingerprint: :meth:`~sb3_prmorl.data.MODataset.fingerprint` of the data here (``None``: unknown)
+    """
+    recorded = (cell or {}).get("data_fingerprint")
+    return recorded is not None and recorded != fingerprint
+
+
 #: How often Ray runs a cell's task again after its worker process or node died (not after an error it raised).
 RAY_MAX_RETRIES = 3
 

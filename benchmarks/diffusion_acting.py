@@ -30,9 +30,18 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import DATASETS, CellStore, Timer, add_thread_option, front_metrics, model_kwargs, provenance
+from core import (
+    DATASETS,
+    CellStore,
+    Timer,
+    add_thread_option,
+    front_metrics,
+    made_on_other_data,
+    model_kwargs,
+    provenance,
+)
 
-from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
+from sb3_prmorl import PRMORL, MODataset, evaluate_pareto_front, load_dataset
 from sb3_prmorl.cli import behaviour_row
 
 PRECISIONS = ("fp32", "bf16")
@@ -52,29 +61,37 @@ def front_record(model: PRMORL, seed: int, episodes: int) -> dict[str, Any]:
     }
 
 
-def new_cell(seed: int, args: argparse.Namespace, steps: int, **record: Any) -> dict[str, Any]:
+def new_cell(seed: int, args: argparse.Namespace, dataset: MODataset, steps: int, **record: Any) -> dict[str, Any]:
     """A cell without fronts yet: the seed, data and model it evaluates, and what ran it."""
-    return {"seed": seed, "dataset": str(args.dataset), "steps": steps, **record, **provenance(), "fronts": {}}
+    return {
+        "seed": seed, "dataset": str(args.dataset), "data_fingerprint": dataset.fingerprint(), "steps": steps,
+        **record, **provenance(), "fronts": {},
+    }  # fmt: skip
 
 
-def run_seed(seed: int, dataset: Any, args: argparse.Namespace) -> None:
+def run_seed(seed: int, dataset: MODataset, args: argparse.Namespace) -> None:
     """Train (or load) one seed's model and fill its missing fronts, saving the cell after each stage."""
     store, name, model_path = CellStore(args.out), f"seed{seed}", args.cache / f"seed{seed}.zip"
     cell: dict[str, Any] = store.load(name) or {}
     th.set_num_threads(args.threads)
+    if cell and made_on_other_data(cell, dataset.fingerprint()):
+        raise SystemExit(
+            f"{store.path(name)} was made on other data than {args.dataset} (its data fingerprint differs): move it "
+            "and its model away to rerun it on these data"
+        )
     if cell and model_path.exists():
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
     elif args.reuse_models and model_path.exists():
         # Time the fronts again (other threads, another machine) on a model another cell trained.
         model = PRMORL.load(model_path, dataset=dataset, device="cpu")
-        cell = new_cell(seed, args, model.num_timesteps, model_from=str(model_path), train_seconds=None)
+        cell = new_cell(seed, args, dataset, model.num_timesteps, model_from=str(model_path), train_seconds=None)
     else:
         kwargs = model_kwargs("diffusion", DATASETS["halfcheetah-amateur"], args.candidates)
         with Timer() as timer:
             model = PRMORL("DiffusionPolicy", dataset=dataset, seed=seed, device="cpu", **kwargs)
             model.learn(args.steps)
         model.save(model_path)
-        cell = new_cell(seed, args, args.steps, model_kwargs=kwargs, train_seconds=timer.seconds)
+        cell = new_cell(seed, args, dataset, args.steps, model_kwargs=kwargs, train_seconds=timer.seconds)
         store.save(name, cell)
         print(f"  seed {seed}: trained {args.steps} steps in {cell['train_seconds']:.0f} s", flush=True)
     model.n_action_candidates = args.candidates

@@ -63,6 +63,7 @@ from core import (
     code_version,
     format_value,
     front_metrics,
+    made_on_other_data,
     model_kwargs,
     provenance,
     require_clean_tree,
@@ -180,8 +181,7 @@ class CellTask:
 
     def made_on_other_data(self, cell: dict[str, Any] | None) -> bool:
         """Whether a stored cell records a fingerprint of its data that differs from this task's."""
-        recorded = (cell or {}).get("data_fingerprint")
-        return recorded is not None and recorded != self.data_fingerprint
+        return made_on_other_data(cell, self.data_fingerprint)
 
     def lacks_final_adaptation(self, points: list[dict[str, Any]]) -> bool:
         """Whether the protocol adapts PRMORL's ``w_bc`` but the cell's last checkpoint has no adapted front."""

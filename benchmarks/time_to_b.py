@@ -99,13 +99,15 @@ def main() -> None:
     behaviour_hv = behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
     print(f"B = {behaviour_hv:.4g}", flush=True)
     settings = {
-        "dataset": args.dataset, "policy": args.policy, "behaviour_hv": behaviour_hv, "every": args.every,
+        "dataset": args.dataset, "data_fingerprint": dataset.fingerprint(), "policy": args.policy,
+        "behaviour_hv": behaviour_hv, "every": args.every,
         "max_steps": args.max_steps, "threads": args.threads,
         "bf16": bf16_is_fast("cpu") if args.bf16 is None else args.bf16,
         "candidates": args.candidates if args.policy == "DiffusionPolicy" else None,
         "adapt_candidates": args.adapt_candidates,
     }  # fmt: skip
-    # Resumable: a file made with the same settings keeps its finished seeds; each seed is written when done.
+    # Resumable: a file made with the same settings (the same data among them) keeps its finished seeds; each seed
+    # is written when done.
     previous = json.loads(args.out.read_text()) if args.out.exists() else {}
     same = all(previous.get(key) == value for key, value in settings.items())
     runs = [run for run in previous.get("runs", []) if run["seed"] in args.seeds] if same else []

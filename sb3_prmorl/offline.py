@@ -28,6 +28,7 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 
 from sb3_prmorl.buffers import OfflineMOBuffer
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.envs import env_spec
 from sb3_prmorl.persistence import MODEL_FORMAT_VERSION, read_model_file
 from sb3_prmorl.preferences import check_preferences
 
@@ -166,10 +167,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
     @staticmethod
     def _env_id(env: Any) -> str | None:
-        if env is None:
-            return None
-        specs = env.get_attr("spec") if hasattr(env, "get_attr") else [getattr(env, "spec", None)]
-        return specs[0].id if specs and specs[0] is not None else None
+        spec = env_spec(env) if env is not None else None
+        return spec.id if spec is not None else None
 
     @staticmethod
     def _env_n_objectives(env: Any) -> int | None:

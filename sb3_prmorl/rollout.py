@@ -35,7 +35,7 @@ import torch as th
 from tqdm.auto import tqdm
 
 from sb3_prmorl.bc_weights import takes_bc_weights
-from sb3_prmorl.envs import MOMujocoMixin, make_env
+from sb3_prmorl.envs import MOMujocoMixin, env_spec, make_env
 
 #: The accepted values of ``backend``.
 BACKENDS = ("auto", "gymnasium", "mujoco")
@@ -424,16 +424,6 @@ def _run(batch: BatchedMOEnv, policy: Policy, seeds: np.ndarray, record: bool, p
     return EpisodeBatch(returns=returns, lengths=lengths, trajectories=trajectories)
 
 
-def _spec(env: Any) -> Any:
-    """The Gymnasium spec of an env, of an SB3 ``VecEnv``'s first sub-env, or ``None``."""
-    spec = getattr(env, "spec", None)
-    if spec is None and hasattr(env, "envs"):
-        spec = getattr(env.envs[0], "spec", None)
-    if spec is None and hasattr(env, "get_attr"):
-        spec = env.get_attr("spec")[0]
-    return spec
-
-
 def _made_kwargs(spec: Any) -> dict[str, Any]:
     """The keyword arguments ``gymnasium.make`` was given beyond the id's registered ones."""
     try:
@@ -473,11 +463,11 @@ def resolve_env(env: str | gymnasium.Env | Any | None, model: Any = None) -> tup
         if not env_id:
             raise ValueError("no env given and the model has no env_id; pass an env id or a Gymnasium env")
         own = getattr(model, "env", None)
-        spec = _spec(own) if own is not None else None
+        spec = env_spec(own) if own is not None else None
         return str(env_id), _made_kwargs(spec) if spec is not None and spec.id == env_id else {}
     if isinstance(env, str):
         return env, {}
-    spec = _spec(env)
+    spec = env_spec(env)
     if spec is None or not getattr(spec, "id", None):
         raise ValueError(
             f"cannot find a registered Gymnasium id for {type(env).__name__}: create it with gymnasium.make "

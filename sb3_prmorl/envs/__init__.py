@@ -17,7 +17,7 @@ from sb3_prmorl.envs.mujoco_mo import (
     MOWalker2dEnv,
 )
 from sb3_prmorl.envs.quiet import quiet_mujoco_compiler
-from sb3_prmorl.envs.registration import MO_ENV_SPECS, MOEnvSpec, make_env, register_envs
+from sb3_prmorl.envs.registration import MO_ENV_SPECS, MOEnvSpec, env_spec, make_env, register_envs
 
 register_envs()
 
@@ -34,6 +34,7 @@ __all__ = [
     "MOSBWalker2dEnv",
     "MOSwimmerEnv",
     "MOWalker2dEnv",
+    "env_spec",
     "make_env",
     "quiet_mujoco_compiler",
     "register_envs",

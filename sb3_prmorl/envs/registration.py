@@ -74,3 +74,13 @@ def make_env(env_id: str, **kwargs: Any) -> gymnasium.Env:
         )
     with quiet_mujoco_compiler():
         return gymnasium.make(env_id, **kwargs)
+
+
+def env_spec(env: Any) -> Any:
+    """The Gymnasium spec of an env, of an SB3 ``VecEnv``'s first sub-env, or ``None``."""
+    spec = getattr(env, "spec", None)
+    if spec is None and hasattr(env, "envs"):
+        spec = getattr(env.envs[0], "spec", None)
+    if spec is None and hasattr(env, "get_attr"):
+        spec = env.get_attr("spec")[0]
+    return spec

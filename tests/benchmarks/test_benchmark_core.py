@@ -84,3 +84,11 @@ def test_three_objective_data_have_a_reference_point_below_the_energy_objective(
     assert data.reference(3).tolist() == [-100.0, -100.0, -100.0]
     assert core.DATASETS["halfcheetah-amateur"].reference(2).tolist() == [0.0, 0.0]
     assert core.model_kwargs("mse", data, 5) == {"theta": 1.0, "bc_scale": 0.1}
+
+
+def test_a_cell_is_made_on_other_data_only_when_it_records_another_fingerprint():
+    assert core.made_on_other_data({"data_fingerprint": "a"}, "b")
+    assert not core.made_on_other_data({"data_fingerprint": "a"}, "a")
+    assert not core.made_on_other_data({}, "a")  # older than the fingerprints: taken as these data
+    assert not core.made_on_other_data(None, "a")
+    assert core.made_on_other_data({"data_fingerprint": "a"}, None)
