@@ -26,3 +26,11 @@ def embedded_dataset() -> MODataset:
 def small_model_path(tmp_path_factory):
     """A small saved MSE model; tests that craft bad files write their copies elsewhere."""
     return small_model_file(tmp_path_factory.mktemp("model") / "model.zip")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """
+    Run the slow tests first. pytest-xdist hands tests to its workers in collection order, so a long test collected
+    late keeps one worker busy while the others, done, wait for it.
+    """
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
