@@ -261,6 +261,9 @@ METHODS: dict[str, Method] = {
     "mse-eta0.1": _prmorl("PRMORL MSE, eta 0.1", "MSEPolicy", "mse", bc_scale=0.1),
     # MOSB Hopper: eta 0.5 and 0.1 stayed below BC(P), the lower the further, so the probe goes the other way.
     "mse-eta2": _prmorl("PRMORL MSE, eta 2", "MSEPolicy", "mse", bc_scale=2.0),
+    # Preference gaps: theta 0 trains only at the data's preferences; 0.005 reaches about +-0.07 in w_1 around each
+    # (1 - cos <= 0.01), across the gapped bands, so that the actor is trained, not only interpolated, inside them.
+    "mse-theta0.005": _prmorl("PRMORL MSE, theta 0.005", "MSEPolicy", "mse", theta=0.005),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
     # MSE gained on held-out data from an actor update at every critic step; CVAE keeps the paper's 2 until measured.
