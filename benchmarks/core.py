@@ -269,6 +269,8 @@ METHODS: dict[str, Method] = {
     # MSE gained on held-out data from an actor update at every critic step; CVAE keeps the paper's 2 until measured.
     "cvae-delay1": _prmorl("PRMORL CVAE, policy_delay 1", "CVAEPolicy", "cvae", policy_delay=1),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
+    # Issue 15's policy_delay 1 against 2 for every regulariser (the Diffusion default is 1).
+    "diffusion-delay2": _prmorl("PRMORL Diffusion, policy_delay 2", "DiffusionPolicy", "diffusion", policy_delay=2),
     "diffusion-paper": Method("PRMORL Diffusion, paper settings", PRMORL, "DiffusionPolicy", "diffusion", paper=True),
     "diffusion-theta0": _prmorl("PRMORL Diffusion, theta 0", "DiffusionPolicy", "diffusion", theta=0.0),
     "diffusion-theta0-delay1": _prmorl(
