@@ -179,10 +179,6 @@ class CellTask:
             return False
         return not self.lacks_final_adaptation(points)
 
-    def made_on_other_data(self, cell: dict[str, Any] | None) -> bool:
-        """Whether a stored cell records a fingerprint of its data that differs from this task's."""
-        return made_on_other_data(cell, self.data_fingerprint)
-
     def lacks_final_adaptation(self, points: list[dict[str, Any]]) -> bool:
         """Whether the protocol adapts PRMORL's ``w_bc`` but the cell's last checkpoint has no adapted front."""
         return bool(points) and self.protocol.adapt and METHODS[self.method].is_prmorl and "adapted" not in points[-1]
@@ -372,7 +368,7 @@ def cells_on_other_data(tasks: Sequence[CellTask], stored: dict[str, Any], store
     :param stored: each task's stored cell (``None`` where it has none), by task name
     :raises SystemExit: naming the incomplete cells made on other data
     """
-    elsewhere = [task for task in tasks if task.made_on_other_data(stored[task.name])]
+    elsewhere = [task for task in tasks if made_on_other_data(stored[task.name], task.data_fingerprint)]
     unfinished = [str(store.path(task.name)) for task in elsewhere if not task.is_complete(stored[task.name])]
     if unfinished:
         raise SystemExit(

@@ -167,7 +167,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
     @staticmethod
     def _env_id(env: Any) -> str | None:
-        spec = env_spec(env) if env is not None else None
+        spec = env_spec(env)
         return spec.id if spec is not None else None
 
     @staticmethod

@@ -462,8 +462,7 @@ def resolve_env(env: str | gymnasium.Env | Any | None, model: Any = None) -> tup
         env_id = getattr(model, "env_id", None)
         if not env_id:
             raise ValueError("no env given and the model has no env_id; pass an env id or a Gymnasium env")
-        own = getattr(model, "env", None)
-        spec = env_spec(own) if own is not None else None
+        spec = env_spec(getattr(model, "env", None))
         return str(env_id), _made_kwargs(spec) if spec is not None and spec.id == env_id else {}
     if isinstance(env, str):
         return env, {}
