@@ -1,4 +1,4 @@
-"""Update speed of each PRMORL policy beside this machine's FLOP floor.
+"""Update speed of each PRMORL policy (and of the MO-CQL baseline, on request) beside this machine's FLOP floor.
 
 For each policy and problem size: gradient steps per second at batch 256 (one critic step per gradient step, an
 actor step every ``policy_delay`` steps, the policy's default: 1 for MSE and Diffusion, 2 for CVAE), the FLOPs of
@@ -13,6 +13,7 @@ shares the launches, not the arithmetic.
     python benchmarks/speed.py                       # both sizes, all policies, writes benchmarks/results/
     python benchmarks/speed.py --sizes halfcheetah --policies MSEPolicy --repeats 3 --steps 100
     python benchmarks/speed.py --sizes halfcheetah --profile --output benchmarks/results/speed_profile.json
+    python benchmarks/speed.py --sizes halfcheetah --policies MOCQL --bf16 --steps 20 --output /tmp/mocql.json
 """
 
 from __future__ import annotations
@@ -31,9 +32,12 @@ from torch.utils.flop_counter import FlopCounterMode
 
 from sb3_prmorl import PRMORL, MODataset
 from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.baselines import MOCQL
 
 SIZES = {"hopper": (11, 3), "halfcheetah": (17, 6)}
 POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
+#: Timed only when named: a step costs about 30 PRMORL critic steps.
+BASELINES = ("MOCQL",)
 RESULTS = Path(__file__).parent / "results"
 
 
@@ -64,14 +68,20 @@ def matmul_rate(m: int = 256, k: int = 400, n: int = 400, seconds: float = 1.0) 
     return 2 * m * k * n * count / (time.perf_counter() - start) / 1e9
 
 
-def step_flops(model: PRMORL, n_steps: int = 2) -> float:
+def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool) -> PRMORL | MOCQL:
+    """A PRMORL model with ``policy``, or the MO-CQL baseline for ``"MOCQL"``."""
+    kwargs = {"dataset": dataset, "batch_size": batch_size, "seed": 0, "device": "cpu", "use_bf16": bf16}
+    return MOCQL(**kwargs) if policy == "MOCQL" else PRMORL(policy, **kwargs)
+
+
+def step_flops(model: PRMORL | MOCQL, n_steps: int = 2) -> float:
     """FLOPs of one gradient step, averaged over ``n_steps`` (a multiple of policy_delay covers the actor step)."""
     with FlopCounterMode(display=False) as counter:
         model.train(gradient_steps=n_steps, batch_size=model.batch_size)
     return counter.get_total_flops() / n_steps
 
 
-def steps_per_second(model: PRMORL, n_steps: int, repeats: int) -> list[float]:
+def steps_per_second(model: PRMORL | MOCQL, n_steps: int, repeats: int) -> list[float]:
     """Measured gradient steps per second of ``model.train``, one value per repeat."""
     model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
     rates = []
@@ -94,7 +104,7 @@ def launch_cost_us(calls: int = 20_000) -> float:
     return timer.seconds / calls * 1e6
 
 
-def step_profile(model: PRMORL, n_steps: int = 20) -> dict[str, float]:
+def step_profile(model: PRMORL | MOCQL, n_steps: int = 20) -> dict[str, float]:
     """The matrix-multiply share of a step's operator time and the kernels launched per step."""
     with th.profiler.profile(activities=[th.profiler.ProfilerActivity.CPU]) as profiler:
         model.train(gradient_steps=n_steps, batch_size=model.batch_size)
@@ -108,7 +118,7 @@ def step_profile(model: PRMORL, n_steps: int = 20) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", nargs="+", default=list(SIZES), choices=list(SIZES))
-    parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=list(POLICIES))
+    parser.add_argument("--policies", nargs="+", default=list(POLICIES), choices=[*POLICIES, *BASELINES])
     parser.add_argument("--steps", type=int, default=100, help="gradient steps per timed repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--batch-size", type=int, default=256)
@@ -127,9 +137,7 @@ def main() -> None:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
         for policy in args.policies:
-            model = PRMORL(
-                policy, dataset=dataset, batch_size=args.batch_size, seed=0, device="cpu", use_bf16=args.bf16
-            )
+            model = build_model(policy, dataset, args.batch_size, args.bf16)
             flops = step_flops(model)
             rates = steps_per_second(model, args.steps, args.repeats)
             median = statistics.median(rates)
@@ -137,7 +145,7 @@ def main() -> None:
             row = {
                 "size": size,
                 "policy": policy,
-                "policy_delay": model.policy_delay,
+                "policy_delay": getattr(model, "policy_delay", 1),  # MO-CQL updates its actor at every step
                 "steps_per_second": round(median, 2),
                 "all_runs": [round(r, 2) for r in rates],
                 "gflop_per_step": round(flops / 1e9, 4),

@@ -30,6 +30,7 @@ from sb3_prmorl.buffers import OfflineMOBuffer
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.envs import env_spec
 from sb3_prmorl.persistence import MODEL_FORMAT_VERSION, read_model_file
+from sb3_prmorl.precision import bf16_is_fast
 from sb3_prmorl.preferences import check_preferences
 
 SelfOfflineMOAlgorithm = TypeVar("SelfOfflineMOAlgorithm", bound="OfflineMOAlgorithm")
@@ -78,6 +79,10 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     :param theta: PrefID threshold of the buffer's ``P(w | tau)``
     :param use_dataset_preferences: sample around the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
+    :param use_bf16: run the network passes under bfloat16 autocast where a subclass wraps them in
+        :meth:`_autocast` (acting always; training in PRMORL and MO-CQL). ``None`` turns it on where bfloat16 is
+        fast (:func:`sb3_prmorl.precision.bf16_is_fast`), decided on the machine that runs the model; the base
+        default ``False`` keeps float32 for the algorithms that do not expose it (BC(P), MORvS(P))
     :param policy_kwargs: keyword arguments of the policy
     :param tensorboard_log: tensorboard log folder
     :param verbose: 0 silent, 1 training logs on stdout
@@ -101,6 +106,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         gamma: float = 0.995,
         theta: float = 0.0,
         use_dataset_preferences: bool = False,
+        use_bf16: bool | None = False,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         verbose: int = 0,
@@ -135,6 +141,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             raise ValueError(f"theta must be >= 0, got {theta}")
         self.theta = theta
         self.use_dataset_preferences = use_dataset_preferences
+        self.use_bf16 = use_bf16
         self.prmorl_format_version = MODEL_FORMAT_VERSION
         self.algorithm_name = type(self).__name__
         self.dataset: MODataset | None = None
@@ -396,8 +403,13 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         return th.cat((self.policy.normalize_observation(observations), preferences), dim=1)
 
     def _autocast(self) -> th.autocast:
-        """The autocast context of the network passes: disabled here; PRMORL enables bfloat16 on request."""
-        return th.autocast(self.device.type, enabled=False)
+        """bfloat16 autocast of the network passes when :attr:`bf16_enabled` (losses stay in float32)."""
+        return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.bf16_enabled)
+
+    @property
+    def bf16_enabled(self) -> bool:
+        """Whether the networks run under bfloat16 autocast: ``use_bf16``, or if ``None`` whether bf16 is fast here."""
+        return bf16_is_fast(self.device) if self.use_bf16 is None else bool(self.use_bf16)
 
     def _check_inputs(
         self, observation: np.ndarray, preference: np.ndarray | list[float]

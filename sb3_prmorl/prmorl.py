@@ -18,7 +18,6 @@ from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
-from sb3_prmorl.precision import bf16_is_fast
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preference_features
 
 
@@ -149,6 +148,7 @@ class PRMORL(OfflineMOAlgorithm):
             gamma=gamma,
             theta=theta,
             use_dataset_preferences=use_dataset_preferences,
+            use_bf16=use_bf16,
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
@@ -177,7 +177,6 @@ class PRMORL(OfflineMOAlgorithm):
         self.ema_decay = ema_decay
         self.ema_start = ema_start
         self.ema_every = ema_every
-        self.use_bf16 = use_bf16
         self.act_within_data_preferences = act_within_data_preferences
         #: Per objective, the lowest and the highest weight among the training data's behaviour preferences.
         self.data_preference_range: list[list[float]] | None = None
@@ -283,15 +282,6 @@ class PRMORL(OfflineMOAlgorithm):
                 self.logger.record_mean("train/bc_loss", bc_loss.item())
                 self.logger.record_mean("train/lambda", scale.item())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-
-    def _autocast(self) -> th.autocast:
-        """bfloat16 autocast of the network passes when :attr:`bf16_enabled` (losses stay in float32)."""
-        return th.autocast(self.device.type, dtype=th.bfloat16, enabled=self.bf16_enabled)
-
-    @property
-    def bf16_enabled(self) -> bool:
-        """Whether the networks run under bfloat16 autocast: ``use_bf16``, or if ``None`` whether bf16 is fast here."""
-        return bf16_is_fast(self.device) if self.use_bf16 is None else bool(self.use_bf16)
 
     def _conditions(self, observations: th.Tensor, preferences: th.Tensor, bc_weights: th.Tensor) -> th.Tensor:
         """The actor's input ``[normalised state, preference features]`` (see ``preference_input``)."""

@@ -36,10 +36,12 @@ class MOCQL(OfflineMOAlgorithm):
     ``mean[temperature * log pi(a|s, w) - min_i w . Q_i(s, a, w)]``, ``a ~ pi``. Temperature: SAC's automatic
     tuning towards the entropy ``target_entropy`` (``ent_coef="auto"``) or a fixed value. One learning rate serves
     actor, critic and temperature (CQL's reference code gives the actor a smaller one; pass a schedule to change).
+    With ``use_bf16`` the network passes run under bfloat16 autocast and every loss is taken in float32.
 
     Cost: the penalty evaluates the critic on ``3 * n_sampled_actions`` actions per transition, so a gradient step
     costs about 30 PRMORL critic steps at the default ``n_sampled_actions = 10`` (measured on one thread of a
-    busy 2-core CPU at HalfCheetah sizes: 1.3 steps/s against PRMORL-MSE's 20).
+    busy 2-core CPU at HalfCheetah sizes: 1.3 steps/s against PRMORL-MSE's 20; bfloat16 autocast, the default on
+    a CPU with AVX512-BF16 or AMX, makes it about 1.45 times faster, ``benchmarks/speed.py``).
 
     ``learn(total_timesteps)`` counts gradient steps; it never steps an environment.
 
@@ -65,6 +67,9 @@ class MOCQL(OfflineMOAlgorithm):
     :param n_critics: size of the critic ensemble
     :param use_dataset_preferences: sample around the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate (with ``theta >= 0.5`` the anchors do not matter)
+    :param use_bf16: bfloat16 autocast of the network passes in training and acting (parameters, optimiser state
+        and losses stay float32); ``None`` (the default) turns it on where bfloat16 is fast
+        (:func:`sb3_prmorl.precision.bf16_is_fast`), ``False`` keeps float32
     :param policy_kwargs: keyword arguments of the policy (``actor_kwargs``, ``critic_arch``)
     :param tensorboard_log: tensorboard log folder
     :param verbose: 0 silent, 1 training logs on stdout
@@ -97,6 +102,7 @@ class MOCQL(OfflineMOAlgorithm):
         backup_entropy: bool = True,
         n_critics: int = 2,
         use_dataset_preferences: bool = False,
+        use_bf16: bool | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         verbose: int = 0,
@@ -115,6 +121,7 @@ class MOCQL(OfflineMOAlgorithm):
             gamma=gamma,
             theta=theta,
             use_dataset_preferences=use_dataset_preferences,
+            use_bf16=use_bf16,
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
@@ -184,7 +191,9 @@ class MOCQL(OfflineMOAlgorithm):
             conditions = th.cat((batch.observations, prefs), dim=1)
             next_conditions = th.cat((batch.next_observations, prefs), dim=1)
 
-            policy_actions, log_prob = self.actor.sample_with_log_prob(conditions)
+            with self._autocast():
+                policy_actions, log_prob = self.actor.sample_with_log_prob(conditions)
+            log_prob = log_prob.float()
             if self.log_ent_coef is not None:
                 assert self.ent_coef_optimizer is not None
                 # Detached log-probabilities: this loss moves the temperature only.
@@ -197,8 +206,10 @@ class MOCQL(OfflineMOAlgorithm):
                 ent_coef = self.ent_coef_tensor
 
             with th.no_grad():
-                next_actions, next_log_prob = self.actor.sample_with_log_prob(next_conditions)
-                next_values = self.critic_target(th.cat((next_conditions, next_actions), dim=1))
+                with self._autocast():
+                    next_actions, next_log_prob = self.actor.sample_with_log_prob(next_conditions)
+                    next_values = self.critic_target(th.cat((next_conditions, next_actions), dim=1))
+                next_values, next_log_prob = next_values.float(), next_log_prob.float()
                 # Per sample, the whole vector of the target member whose scalarised value is smaller.
                 pessimistic = (next_values * prefs).sum(dim=-1).argmin(dim=0)
                 next_value = next_values[pessimistic, rows]
@@ -207,7 +218,9 @@ class MOCQL(OfflineMOAlgorithm):
                     next_value = next_value - ent_coef * next_log_prob[:, None]
                 target = batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
 
-            values = self.critic(th.cat((conditions, batch.actions), dim=1))
+            with self._autocast():
+                values = self.critic(th.cat((conditions, batch.actions), dim=1))
+            values = values.float()
             td_loss = (values - target).pow(2).mean(dim=(1, 2)).sum()
             data_utility = (values * prefs).sum(dim=-1)
             conservative = (self._sampled_logsumexp(conditions, next_conditions, prefs) - data_utility).mean(dim=1)
@@ -217,8 +230,9 @@ class MOCQL(OfflineMOAlgorithm):
             self.critic.optimizer.step()
 
             # The updated critic scores the actor; its weights get no gradient from this loss.
-            q_policy = self.critic(th.cat((conditions, policy_actions), dim=1), detach_params=True)
-            utility = (q_policy * prefs).sum(dim=-1).min(dim=0).values
+            with self._autocast():
+                q_policy = self.critic(th.cat((conditions, policy_actions), dim=1), detach_params=True)
+            utility = (q_policy.float() * prefs).sum(dim=-1).min(dim=0).values
             actor_loss = (ent_coef * log_prob - utility).mean()
             self.actor.optimizer.zero_grad(set_to_none=True)
             actor_loss.backward()
@@ -243,20 +257,29 @@ class MOCQL(OfflineMOAlgorithm):
         batch, n = conditions.shape[0], self.n_sampled_actions
         action_dim = self.policy.action_dim
         repeated = conditions.repeat_interleave(n, dim=0)
-        with th.no_grad():
+        with th.no_grad(), self._autocast():
             # Sampled actions are inputs of the penalty; only the critic learns from it.
             uniform = th.empty(batch * n, action_dim, device=self.device).uniform_(-1.0, 1.0)
             current, current_log_prob = self.actor.sample_with_log_prob(repeated)
             following, following_log_prob = self.actor.sample_with_log_prob(next_conditions.repeat_interleave(n, 0))
-            uniform_log_prob = th.full_like(current_log_prob, -action_dim * math.log(2.0))
-            log_density = th.stack((uniform_log_prob, current_log_prob, following_log_prob)).view(3, batch, n)
+        uniform_log_prob = th.full((batch * n,), -action_dim * math.log(2.0), device=self.device)
+        log_density = th.stack((uniform_log_prob, current_log_prob.float(), following_log_prob.float()))
+        log_density = log_density.view(3, batch, n)
+        sampled_actions = th.cat((uniform, current.to(uniform.dtype), following.to(uniform.dtype)))
         # All 3 * batch * n (state, action) pairs in one critic call.
-        values = self.critic(th.cat((repeated.repeat(3, 1), th.cat((uniform, current, following))), dim=1))
+        with self._autocast():
+            values = self.critic(th.cat((repeated.repeat(3, 1), sampled_actions), dim=1)).float()
         utilities = (values * prefs.repeat_interleave(n, dim=0).repeat(3, 1)).sum(dim=-1)
         scores = utilities.view(-1, 3, batch, n) - log_density
         return th.logsumexp(scores.permute(0, 2, 1, 3).reshape(-1, batch, 3 * n), dim=-1)
 
     # --- saving -------------------------------------------------------------------------------------------
+
+    def _upgrade_loaded(self, format_version: int) -> None:
+        super()._upgrade_loaded(format_version)
+        # Before format 3 MO-CQL had no use_bf16: it trained and acted in float32.
+        if format_version < 3:
+            self.use_bf16 = False
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "actor", "critic", "critic_target"]

@@ -1,4 +1,5 @@
-"""use_bf16 trains and acts under bfloat16 autocast; parameters stay float32 and learning still works."""
+"""use_bf16 trains and acts under bfloat16 autocast (PRMORL and MO-CQL); parameters stay float32 and learning
+still works."""
 
 import csv
 
@@ -9,6 +10,7 @@ from stable_baselines3.common.logger import configure
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
+from tests._baseline_helpers import make_baseline
 
 
 @pytest.mark.parametrize("policy", ["MSEPolicy", "DiffusionPolicy"])
@@ -30,6 +32,26 @@ def test_bf16_learns(policy, tmp_path):
     assert all(p.dtype == th.float32 for p in model.policy.parameters())
     actions, _ = model.predict(np.zeros((5, 2)), [0.5, 0.5])
     assert actions.dtype == np.float32 and np.all(np.abs(actions) <= 1)
+
+
+@pytest.mark.parametrize("use_bf16", [True, False])
+def test_mocql_trains_under_the_chosen_precision(use_bf16, tmp_path):
+    model = make_baseline("MOCQL", n_trajectories=300, use_bf16=use_bf16)
+    seen = set()
+    original = model.critic.forward
+
+    def recording(inputs, *args, **kwargs):
+        seen.add(th.is_autocast_enabled("cpu"))
+        return original(inputs, *args, **kwargs)
+
+    model.critic.forward = recording
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(200, log_interval=50)
+    assert seen == {use_bf16}
+    with open(tmp_path / "progress.csv") as file:
+        losses = [float(row["train/td_loss"]) for row in csv.DictReader(file)]
+    assert losses[-1] < 0.5 * losses[0], losses
+    assert all(p.dtype == th.float32 for p in model.policy.parameters())
 
 
 def test_diffusion_scores_candidates_in_float32():
