@@ -41,7 +41,7 @@ class MOCQL(OfflineMOAlgorithm):
     Cost: the penalty evaluates the critic on ``3 * n_sampled_actions`` actions per transition, so a gradient step
     costs about 30 PRMORL critic steps at the default ``n_sampled_actions = 10`` (measured on one thread of a
     busy 2-core CPU at HalfCheetah sizes: 1.3 steps/s against PRMORL-MSE's 20; bfloat16 autocast, the default on
-    a CPU with AVX512-BF16 or AMX, makes it about 1.45 times faster, ``benchmarks/speed.py``).
+    a CPU with AVX512-BF16 or AMX, makes it about 1.36 times faster, ``benchmarks/speed.py``).
 
     ``learn(total_timesteps)`` counts gradient steps; it never steps an environment.
 
