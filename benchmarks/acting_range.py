@@ -9,11 +9,17 @@ adapted) and evaluates each twice on the same episodes, as trained and acting at
 data's range. One cell per (dataset, method, seed) in ``<out>/cells``, with provenance; ``--report`` writes the
 table. The EU is split into the preferences inside the data's range and those beyond it.
 
+With ``--bc-weights W ...`` each model is evaluated instead as trained (with its adapted ``w_bc`` where it was
+adapted) and at each fixed ``w_bc`` W, on the same episodes: the front along the behaviour-cloning dimension of the
+preference (``w_bc = 1`` is the actor's pure imitation end), and how well Algorithm 2's choice compares.
+
 Usage::
 
     python benchmarks/acting_range.py --datasets halfcheetah-amateur swimmer-amateur --methods diffusion mse \\
         --models benchmarks/cache/learning_curves --preferences 21 --episodes 2
     python benchmarks/acting_range.py --report
+    python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse --bc-weights 0.2 0.5 0.9 1 \
+        --models CACHE --out benchmarks/results/bc_weight_sweep
 """
 
 from __future__ import annotations
@@ -41,16 +47,26 @@ from sb3_prmorl import PRMORL, MODataset, evaluate_pareto_front
 from sb3_prmorl._io import write_text_atomic
 
 
+def variants(bc_weights: list[float] | None) -> list[tuple[str, bool, float | None]]:
+    """The evaluations of each model: ``(name, act_within_data_preferences, fixed w_bc or None)``."""
+    if not bc_weights:
+        return [("as_trained", False, None), ("within_data", True, None)]
+    return [("as_trained", False, None)] + [(f"w_bc_{w:g}", False, w) for w in bc_weights]
+
+
 def run_cell(
     dataset_name: str, dataset: MODataset, method: str, seed: int, args: argparse.Namespace, store: CellStore
 ) -> None:
     """Evaluate one model as trained and acting within the data's preferences."""
     name = f"{dataset_name}_{method}_s{seed}"
     fingerprint = dataset.fingerprint()
+    evaluations = variants(args.bc_weights)
     stored = store.load(name)
     if stored is not None:
         if made_on_other_data(stored, fingerprint):
             print(f"  {name}: kept, but made on other data than these (its data fingerprint differs)", flush=True)
+        if stored_variants(stored) != [v[0] for v in evaluations]:
+            print(f"  {name}: kept, made with other variants {stored_variants(stored)}; use another --out", flush=True)
         return
     model_path = args.models / f"{name}.zip"
     if not model_path.is_file():
@@ -68,50 +84,65 @@ def run_cell(
         **provenance(),
         "protocol": {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed,
                      "n_action_candidates": getattr(model.policy, "n_action_candidates", None)},
-        "data_preference_range": model.data_preference_range,
+        "data_preference_range": model.data_preference_range, "variants": [v[0] for v in evaluations],
     }  # fmt: skip
-    for variant, within in (("as_trained", False), ("within_data", True)):
+    for variant, within, bc_weight in evaluations:
         model.act_within_data_preferences = within
         with Timer() as timer:
-            result = evaluate_pareto_front(model, data.env_id, preferences, n_episodes=args.episodes, seed=seed)
+            result = evaluate_pareto_front(
+                model, data.env_id, preferences, n_episodes=args.episodes, bc_weight=bc_weight, seed=seed
+            )
         utility = (preferences * result.mean_returns).sum(axis=1)
         cell[variant] = {
             "hypervolume": result.hypervolume, "expected_utility": result.expected_utility,
             "eu_inside_range": float(utility[inside].mean()),
             "eu_beyond_range": float(utility[~inside].mean()) if (~inside).any() else None,
-            "mean_returns": np.asarray(result.mean_returns).round(3).tolist(), "seconds": timer.seconds,
+            "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
+            "bc_weights": np.asarray(result.bc_weights).round(4).tolist(), "seconds": timer.seconds,
         }  # fmt: skip
         print(f"  {name} {variant}: Hv {result.hypervolume:.4g}, EU {result.expected_utility:.5g}", flush=True)
     store.save(name, cell)
 
 
+def stored_variants(cell: dict[str, Any]) -> list[str]:
+    """The variants a cell holds (cells made before ``--bc-weights`` existed hold the two acting ranges)."""
+    return cell.get("variants", ["as_trained", "within_data"])
+
+
 def report(args: argparse.Namespace) -> None:
-    """The table over the cells: mean ± std over seeds of each variant's Hv and EU."""
+    """The tables over the cells: mean ± std over seeds of each variant's Hv and EU (one table per variant set)."""
     cells = CellStore(args.out / "cells").cells()
-    lines = [
-        "# Acting within the data's preferences",
-        "",
-        "Made by `benchmarks/acting_range.py` from `acting_range/cells/` (each records its command, commit, model and "
-        "protocol). Each learning-curve model (its last checkpoint) evaluated twice on the same episodes: as trained, "
-        "and with `act_within_data_preferences=True`. EU beyond: over the evaluation preferences outside the data's "
-        "range of behaviour preferences. Mean ± std over seeds (n).",
-        "",
-        "| dataset | method | protocol | Hv as trained | Hv within | EU as trained | EU within | EU beyond, as "
-        "trained | EU beyond, within |",
-        "| --- " * 9 + "|",
-    ]
-    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    groups: dict[tuple[str, ...], dict[tuple[str, str], list[dict[str, Any]]]] = {}
     for cell in cells:
-        groups.setdefault((cell["dataset"], cell["method"]), []).append(cell)
-    for (dataset, method), group in sorted(groups.items()):
-        unit = DATASETS[dataset].hv_unit
-        protocol = group[0]["protocol"]
-        row = [dataset, METHODS[method].label, f"{protocol['n_preferences']} x {protocol['n_episodes']}"]
-        for key, scale in (("hypervolume", unit), ("expected_utility", 1.0), ("eu_beyond_range", 1.0)):
-            for variant in ("as_trained", "within_data"):
-                values = [c[variant][key] for c in group if c[variant][key] is not None]
-                row.append(f"{format_value(values, scale, 4)} (n={len(values)})")
-        lines.append("| " + " | ".join(row) + " |")
+        groups.setdefault(tuple(stored_variants(cell)), {}).setdefault((cell["dataset"], cell["method"]), []).append(
+            cell
+        )
+    lines = [
+        "# Learning-curve models evaluated again: acting within the data's preferences, and at fixed w_bc",
+        "",
+        f"Made by `benchmarks/acting_range.py` from `{args.out.name}/cells/` (each records its command, commit, model "
+        "and protocol). Each learning-curve model (its last checkpoint) evaluated on the same episodes in each "
+        "variant: as trained (with its adapted `w_bc` where it was adapted); with `act_within_data_preferences=True`; "
+        "or at a fixed `w_bc`. EU beyond: over the evaluation preferences outside the data's range of behaviour "
+        "preferences. Mean ± std over seeds (n).",
+    ]
+    for names, by_method in sorted(groups.items()):
+        keys = [("hypervolume", "Hv"), ("expected_utility", "EU")]
+        if "within_data" in names:
+            keys.append(("eu_beyond_range", "EU beyond"))
+        header = ["dataset", "method", "protocol"]
+        header += [f"{label}, {variant.replace('_', ' ')}" for _, label in keys for variant in names]
+        lines += ["", "| " + " | ".join(header) + " |", "| --- " * len(header) + "|"]
+        for (dataset, method), group in sorted(by_method.items()):
+            unit = DATASETS[dataset].hv_unit
+            protocol = group[0]["protocol"]
+            row = [dataset, METHODS[method].label, f"{protocol['n_preferences']} x {protocol['n_episodes']}"]
+            for key, _ in keys:
+                scale = unit if key == "hypervolume" else 1.0
+                for variant in names:
+                    values = [c[variant][key] for c in group if c[variant][key] is not None]
+                    row.append(f"{format_value(values, scale, 4)} (n={len(values)})")
+            lines.append("| " + " | ".join(row) + " |")
     write_text_atomic(args.out / "acting_range.md", "\n".join(lines) + "\n")
 
 
@@ -124,6 +155,9 @@ def main() -> None:
     parser.add_argument("--preferences", type=int, help="evenly spaced preferences of the grid (default: all 101)")
     parser.add_argument("--episodes", type=int, default=5)
     parser.add_argument("--diffusion-candidates", type=int, default=50)
+    parser.add_argument(
+        "--bc-weights", nargs="+", type=float, help="evaluate as trained and at each of these fixed w_bc instead"
+    )
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/acting_range"))
     parser.add_argument("--allow-dirty", action="store_true")
