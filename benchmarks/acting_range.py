@@ -11,7 +11,10 @@ table. The EU is split into the preferences inside the data's range and those be
 
 With ``--bc-weights W ...`` each model is evaluated instead as trained (with its adapted ``w_bc`` where it was
 adapted) and at each fixed ``w_bc`` W, on the same episodes: the front along the behaviour-cloning dimension of the
-preference (``w_bc = 1`` is the actor's pure imitation end), and how well Algorithm 2's choice compares.
+preference (``w_bc = 1`` is the actor's pure imitation end), and how well Algorithm 2's choice compares. With
+``--adaptations NAME=JSON ...`` (alone or beside ``--bc-weights``) it is also evaluated after adapting ``w_bc``
+anew with those ``adapt_weight`` options, at the evaluation preferences with the cells' seed: other settings of
+Algorithm 2, or the oracle grid.
 
 Usage::
 
@@ -20,11 +23,15 @@ Usage::
     python benchmarks/acting_range.py --report
     python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse --bc-weights 0.2 0.5 0.9 1 \
         --models CACHE --out benchmarks/results/bc_weight_sweep
+    python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse \
+        --adaptations 'clipped={}' 'unclipped={"ratio_clip": null}' --models CACHE --out benchmarks/results/adaptation
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -47,11 +54,33 @@ from sb3_prmorl import PRMORL, MODataset, evaluate_pareto_front
 from sb3_prmorl._io import write_text_atomic
 
 
-def variants(bc_weights: list[float] | None) -> list[tuple[str, bool, float | None]]:
-    """The evaluations of each model: ``(name, act_within_data_preferences, fixed w_bc or None)``."""
-    if not bc_weights:
-        return [("as_trained", False, None), ("within_data", True, None)]
-    return [("as_trained", False, None)] + [(f"w_bc_{w:g}", False, w) for w in bc_weights]
+@dataclass(frozen=True)
+class Variant:
+    """
+    One evaluation of a stored model.
+
+    :param name: its key in the cell
+    :param within_data: ``act_within_data_preferences``
+    :param bc_weight: a fixed ``w_bc`` at every preference; ``None`` acts with the model's table
+    :param adapt: options of ``model.adapt_weight`` to adapt ``w_bc`` anew before evaluating (``None``: keep the
+        stored table)
+    """
+
+    name: str
+    within_data: bool = False
+    bc_weight: float | None = None
+    adapt: dict[str, Any] | None = None
+
+
+def variants(args: argparse.Namespace) -> list[Variant]:
+    """The evaluations of each model that the command line asks for, "as trained" first."""
+    if not args.bc_weights and not args.adaptations:
+        return [Variant("as_trained"), Variant("within_data", within_data=True)]
+    chosen = [Variant("as_trained")] + [Variant(f"w_bc_{w:g}", bc_weight=w) for w in args.bc_weights or []]
+    for spec in args.adaptations or []:
+        label, _, options = spec.partition("=")
+        chosen.append(Variant(f"adapt_{label}", adapt=json.loads(options or "{}")))
+    return chosen
 
 
 def run_cell(
@@ -60,12 +89,12 @@ def run_cell(
     """Evaluate one model as trained and acting within the data's preferences."""
     name = f"{dataset_name}_{method}_s{seed}"
     fingerprint = dataset.fingerprint()
-    evaluations = variants(args.bc_weights)
+    evaluations = variants(args)
     stored = store.load(name)
     if stored is not None:
         if made_on_other_data(stored, fingerprint):
             print(f"  {name}: kept, but made on other data than these (its data fingerprint differs)", flush=True)
-        if stored_variants(stored) != [v[0] for v in evaluations]:
+        if stored_variants(stored) != [v.name for v in evaluations]:
             print(f"  {name}: kept, made with other variants {stored_variants(stored)}; use another --out", flush=True)
         return
     model_path = args.models / f"{name}.zip"
@@ -84,23 +113,31 @@ def run_cell(
         **provenance(),
         "protocol": {"n_preferences": len(preferences), "n_episodes": args.episodes, "seed": seed,
                      "n_action_candidates": getattr(model.policy, "n_action_candidates", None)},
-        "data_preference_range": model.data_preference_range, "variants": [v[0] for v in evaluations],
+        "data_preference_range": model.data_preference_range, "variants": [v.name for v in evaluations],
+        "adaptations": {v.name: v.adapt for v in evaluations if v.adapt is not None},
     }  # fmt: skip
-    for variant, within, bc_weight in evaluations:
-        model.act_within_data_preferences = within
+    for variant in evaluations:
+        model.act_within_data_preferences = variant.within_data
+        adapt_seconds = None
+        if variant.adapt is not None:
+            # As the learning-curve cells adapt: at the evaluation preferences, seeded one above the episodes.
+            with Timer() as adapting:
+                model.adapt_weight(data.env_id, preferences, seed=seed + 1, replace=True, **variant.adapt)
+            adapt_seconds = adapting.seconds
         with Timer() as timer:
             result = evaluate_pareto_front(
-                model, data.env_id, preferences, n_episodes=args.episodes, bc_weight=bc_weight, seed=seed
+                model, data.env_id, preferences, n_episodes=args.episodes, bc_weight=variant.bc_weight, seed=seed
             )
         utility = (preferences * result.mean_returns).sum(axis=1)
-        cell[variant] = {
+        cell[variant.name] = {
             "hypervolume": result.hypervolume, "expected_utility": result.expected_utility,
             "eu_inside_range": float(utility[inside].mean()),
             "eu_beyond_range": float(utility[~inside].mean()) if (~inside).any() else None,
             "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
             "bc_weights": np.asarray(result.bc_weights).round(4).tolist(), "seconds": timer.seconds,
+            "adapt_seconds": adapt_seconds,
         }  # fmt: skip
-        print(f"  {name} {variant}: Hv {result.hypervolume:.4g}, EU {result.expected_utility:.5g}", flush=True)
+        print(f"  {name} {variant.name}: Hv {result.hypervolume:.4g}, EU {result.expected_utility:.5g}", flush=True)
     store.save(name, cell)
 
 
@@ -157,6 +194,13 @@ def main() -> None:
     parser.add_argument("--diffusion-candidates", type=int, default=50)
     parser.add_argument(
         "--bc-weights", nargs="+", type=float, help="evaluate as trained and at each of these fixed w_bc instead"
+    )
+    parser.add_argument(
+        "--adaptations",
+        nargs="+",
+        metavar="NAME=JSON",
+        help="evaluate as trained and after adapting w_bc anew with these adapt_weight options, e.g. "
+        '\'unclipped={"ratio_clip": null}\' \'oracle={"method": "oracle"}\'',
     )
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/acting_range"))

@@ -12,6 +12,7 @@ if str(BENCHMARKS) not in sys.path:
 
 import acting_range  # noqa: E402
 import core  # noqa: E402
+import numpy as np  # noqa: E402
 
 from sb3_prmorl import PRMORL  # noqa: E402
 from sb3_prmorl.toy import small_policy_kwargs  # noqa: E402
@@ -19,17 +20,28 @@ from sb3_prmorl.toy import small_policy_kwargs  # noqa: E402
 NAME = "halfcheetah-amateur_mse_s0"
 
 
-def _args(tmp_path: Path, bc_weights: list[float] | None) -> argparse.Namespace:
+def _args(tmp_path: Path, bc_weights: list[float] | None, adaptations: list[str] | None = None) -> argparse.Namespace:
     return argparse.Namespace(
-        models=tmp_path / "models", bc_weights=bc_weights, preferences=3, episodes=1, diffusion_candidates=4
+        models=tmp_path / "models",
+        bc_weights=bc_weights,
+        adaptations=adaptations,
+        preferences=3,
+        episodes=1,
+        diffusion_candidates=4,
     )
 
 
-def test_fixed_bc_weights_beside_the_model_as_trained(embedded_dataset, tmp_path: Path) -> None:
+def _stored_model(embedded_dataset, tmp_path: Path) -> Path:
     model = PRMORL("MSEPolicy", dataset=embedded_dataset, seed=0, policy_kwargs=small_policy_kwargs("MSEPolicy"))
     model.learn(20)
-    (tmp_path / "models").mkdir()
-    model.save(tmp_path / "models" / f"{NAME}.zip")
+    path = tmp_path / "models" / f"{NAME}.zip"
+    path.parent.mkdir()
+    model.save(path)
+    return path
+
+
+def test_fixed_bc_weights_beside_the_model_as_trained(embedded_dataset, tmp_path: Path) -> None:
+    _stored_model(embedded_dataset, tmp_path)
     store = core.CellStore(tmp_path / "cells")
     acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, [0.5, 1.0]), store)
     cell = store.load(NAME)
@@ -43,6 +55,25 @@ def test_fixed_bc_weights_beside_the_model_as_trained(embedded_dataset, tmp_path
     acting_range.report(argparse.Namespace(out=tmp_path))
     table = (tmp_path / "acting_range.md").read_text()
     assert "| Hv, as trained | Hv, w bc 0.5 | Hv, w bc 1 | EU, as trained |" in table
+
+
+def test_adapting_anew_with_other_settings(embedded_dataset, tmp_path: Path) -> None:
+    path = _stored_model(embedded_dataset, tmp_path)
+    store = core.CellStore(tmp_path / "cells")
+    options = '{"n_iterations": 1, "n_trajectories": 2, "ratio_clip": null}'
+    acting_range.run_cell(
+        "halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, None, [f"quick={options}"]), store
+    )
+    cell = store.load(NAME)
+    assert cell["variants"] == ["as_trained", "adapt_quick"]
+    assert cell["adaptations"] == {"adapt_quick": {"n_iterations": 1, "n_trajectories": 2, "ratio_clip": None}}
+    assert cell["as_trained"]["bc_weights"] == [0.5] * 3
+    # The same adaptation by hand, seeded as the cells are, gives the weights the variant acted with.
+    model = PRMORL.load(path, dataset=embedded_dataset)
+    preferences = acting_range.grid_subset(2, 3)
+    weights = model.adapt_weight("MO-HalfCheetah-v2", preferences, n_iterations=1, n_trajectories=2,
+                                 ratio_clip=None, seed=1, replace=True)  # fmt: skip
+    assert cell["adapt_quick"]["bc_weights"] == np.round(weights, 4).tolist() != [0.5] * 3
 
 
 def test_a_cell_of_other_variants_is_kept_and_named(embedded_dataset, tmp_path: Path, capsys) -> None:
