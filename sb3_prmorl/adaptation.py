@@ -120,8 +120,8 @@ class GradientAdaptation:
     :param init_mean: initial ``mu``; ``None`` is the model's default weight
     :param init_std: initial ``sigma``
     :param n_updates: Adam steps per iteration
-    :param ratio_clip: clip the importance ratio to ``1 +- ratio_clip`` as PPO does; ``None`` leaves it
-        unclipped, as the authors' code does
+    :param ratio_clip: clip the importance ratio to ``1 +- ratio_clip`` as PPO does; ``None`` (the default)
+        leaves it unclipped, as the authors' code does
     :param std_bounds: ``sigma`` is kept within these bounds
     """
 
@@ -131,7 +131,7 @@ class GradientAdaptation:
     init_mean: float | None = None
     init_std: float = 0.2
     n_updates: int = 20
-    ratio_clip: float | None = 0.2
+    ratio_clip: float | None = None
     std_bounds: tuple[float, float] = (0.01, 1.0)
 
     def __post_init__(self) -> None:
@@ -317,11 +317,18 @@ def adapt_gradient(
     ``w_bc`` units). They start at the middle of the range (pre-tanh mean 0, ``w_bc = 0.6``); we start at the
     model's default weight (:func:`~sb3_prmorl.bc_weights.default_bc_weight`; PRMORL's is 0.5). We divide
     the advantage by its standard deviation (they do not) so the surrogate has unit scale whatever the size of
-    the returns; Adam is nearly scale-invariant, so this changes little beyond robustness. We clip the ratio
-    (they do not): unclipped, 20 steps on 10 draws chase the luckiest draw and overshoot; on the toy task of
-    ``benchmarks/adaptation_toy.py`` (20 seeds, 3 iterations) the mean error to the best weight falls from
-    0.072 unclipped to 0.032 with the clip. ``mu`` is projected back onto ``[w_bc_min, 1]`` after each step,
-    which keeps the returned weight one the policy was trained for.
+    the returns; Adam is nearly scale-invariant, so this changes little beyond robustness. Like their code we
+    leave the ratio unclipped by default (``ratio_clip=0.2`` clips it as PPO does). The clip trades reach for
+    precision: on the toy task of ``benchmarks/adaptation_toy.py``, whose best weights lie inside the range near
+    the start (20 seeds, 3 iterations), it lowers the mean error to the best weight from 0.072 to 0.032, because
+    20 steps on 10 draws chase the luckiest draw; but it holds ``mu`` within about 0.1 of where an iteration
+    began, so 3 iterations from 0.5 cannot reach a best weight at the end of the range. On trained models
+    (``benchmarks/results/adaptation_settings``, 3 seeds each, 101 x 5) unclipped adaptation more than doubles the
+    Hv of MOSB Walker2d medium-replay (0.118 to 0.289e7, EU 822 to 913), whose front rises to ``w_bc = 1``, and
+    raises MOSB Walker2d and Hopper medium (0.405 to 0.463e7, 0.937 to 1.001e7) and leaves HalfCheetah and Swimmer
+    amateur and MOSB HalfCheetah medium within their seeds' spread.
+    ``mu`` is projected back onto ``[w_bc_min, 1]`` after each step, which keeps the returned weight one the
+    policy was trained for.
 
     :param model: the preference-conditioned model (a PRMORL, or anything with its ``predict_batch``)
     :param env: an env id, a Gymnasium env or an SB3 ``VecEnv`` (re-made by id with the arguments it was made

@@ -3,7 +3,7 @@
 import numpy as np
 
 from sb3_prmorl.adaptation import BCWeightTable, adapt_bc_weights
-from sb3_prmorl.toy import TOY_ENV_ID, TOY_HORIZON, PeakedModel, peak_bc_weight
+from sb3_prmorl.toy import TOY_ENV_ID, TOY_HORIZON, PeakedModel, ScriptedModel, peak_bc_weight
 from tests._counting import count_rollouts
 
 
@@ -42,3 +42,19 @@ def test_reproducible_for_a_seed():
     first = adapt_bc_weights(PeakedModel(), TOY_ENV_ID, prefs, n_iterations=2, seed=7)
     again = adapt_bc_weights(PeakedModel(), TOY_ENV_ID, prefs, n_iterations=2, seed=7)
     np.testing.assert_array_equal(first.weights, again.weights)
+
+
+class RisingModel(ScriptedModel):
+    """Acts ``a = w_bc`` on every objective: the utility rises all the way to ``w_bc = 1``."""
+
+    def action(self, preferences: np.ndarray, bc_weights: np.ndarray) -> np.ndarray:
+        return np.repeat(bc_weights[:, None], self.n_objectives, axis=1)
+
+
+def test_the_defaults_reach_a_best_weight_at_the_end_of_the_range():
+    # The paper's budget (3 iterations of 10 trajectories) from the default start 0.5 reaches w_bc = 1 when the
+    # utility rises to it, as on MOSB Walker2d medium-replay; a clipped ratio stops near 0.9.
+    prefs = np.array([[0.1, 0.9], [0.5, 0.5], [0.9, 0.1]])
+    for seed in range(3):
+        table = adapt_bc_weights(RisingModel(), TOY_ENV_ID, prefs, seed=seed)
+        assert np.all(table.weights > 0.99), (seed, table.weights)
