@@ -21,10 +21,11 @@ Usage::
     python benchmarks/acting_range.py --datasets halfcheetah-amateur swimmer-amateur --methods diffusion mse \\
         --models benchmarks/cache/learning_curves --preferences 21 --episodes 2
     python benchmarks/acting_range.py --report
-    python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse --bc-weights 0.2 0.5 0.9 1 \
+    python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse --bc-weights 0.2 0.5 0.9 1 \\
         --models CACHE --out benchmarks/results/bc_weight_sweep
-    python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse \
-        --adaptations 'clipped={}' 'unclipped={"ratio_clip": null}' --models CACHE --out benchmarks/results/adaptation
+    python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse \\
+        --adaptations 'clipped={"ratio_clip": 0.2}' 'iterations6={"n_iterations": 6}' --models CACHE \\
+        --out benchmarks/results/adaptation
 """
 
 from __future__ import annotations
@@ -86,7 +87,7 @@ def variants(args: argparse.Namespace) -> list[Variant]:
 def run_cell(
     dataset_name: str, dataset: MODataset, method: str, seed: int, args: argparse.Namespace, store: CellStore
 ) -> None:
-    """Evaluate one model as trained and acting within the data's preferences."""
+    """Evaluate one model in each variant that :func:`variants` names, on the same episodes."""
     name = f"{dataset_name}_{method}_s{seed}"
     fingerprint = dataset.fingerprint()
     evaluations = variants(args)
@@ -151,9 +152,8 @@ def report(args: argparse.Namespace) -> None:
     cells = CellStore(args.out / "cells").cells()
     groups: dict[tuple[str, ...], dict[tuple[str, str], list[dict[str, Any]]]] = {}
     for cell in cells:
-        groups.setdefault(tuple(stored_variants(cell)), {}).setdefault((cell["dataset"], cell["method"]), []).append(
-            cell
-        )
+        by_method = groups.setdefault(tuple(stored_variants(cell)), {})
+        by_method.setdefault((cell["dataset"], cell["method"]), []).append(cell)
     lines = [
         "# Learning-curve models evaluated again: acting within the data's preferences, and at fixed w_bc",
         "",
