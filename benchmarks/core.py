@@ -268,6 +268,9 @@ METHODS: dict[str, Method] = {
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
     # MSE gained on held-out data from an actor update at every critic step; CVAE keeps the paper's 2 until measured.
     "cvae-delay1": _prmorl("PRMORL CVAE, policy_delay 1", "CVAEPolicy", "cvae", policy_delay=1),
+    # MOSB HalfCheetah: MSE's eta 0.1 (the paper's 0.01 collapsed a seed); the paper gives every regulariser one
+    # eta per env, and the CVAE's BC term (reconstruction error + 0.5 KL) is on the MSE term's scale.
+    "cvae-eta0.1": _prmorl("PRMORL CVAE, eta 0.1", "CVAEPolicy", "cvae", bc_scale=0.1),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
     # Issue 15's policy_delay 1 against 2 for every regulariser (the Diffusion default is 1).
     "diffusion-delay2": _prmorl("PRMORL Diffusion, policy_delay 2", "DiffusionPolicy", "diffusion", policy_delay=2),
