@@ -14,12 +14,16 @@ adapted) and at each fixed ``w_bc`` W, on the same episodes: the front along the
 preference (``w_bc = 1`` is the actor's pure imitation end), and how well Algorithm 2's choice compares. With
 ``--adaptations NAME=JSON ...`` (alone or beside ``--bc-weights``) it is also evaluated after adapting ``w_bc``
 anew with those ``adapt_weight`` options, at the evaluation preferences with the cells' seed: other settings of
-Algorithm 2, or the oracle grid.
+Algorithm 2, or the oracle grid. With ``--choose-acting-range`` each model is evaluated once more after
+``model.choose_acting_range`` (10 episodes per preference beyond the data's range in each mode, seeded two above the
+episodes) has chosen between the two.
 
 Usage::
 
     python benchmarks/acting_range.py --datasets halfcheetah-amateur swimmer-amateur --methods diffusion mse \\
         --models benchmarks/cache/learning_curves --preferences 21 --episodes 2
+    python benchmarks/acting_range.py --datasets halfcheetah-amateur swimmer-amateur --methods mse cvae \\
+        --choose-acting-range --models CACHE --out benchmarks/results/acting_range_chosen
     python benchmarks/acting_range.py --report
     python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse --bc-weights 0.2 0.5 0.9 1 \\
         --models CACHE --out benchmarks/results/bc_weight_sweep
@@ -65,22 +69,28 @@ class Variant:
     :param bc_weight: a fixed ``w_bc`` at every preference; ``None`` acts with the model's table
     :param adapt: options of ``model.adapt_weight`` to adapt ``w_bc`` anew before evaluating (``None``: keep the
         stored table)
+    :param choose: let ``model.choose_acting_range`` set ``act_within_data_preferences`` from its own episodes
+        (then ``within_data`` is ignored)
     """
 
     name: str
     within_data: bool = False
     bc_weight: float | None = None
     adapt: dict[str, Any] | None = None
+    choose: bool = False
 
 
 def variants(args: argparse.Namespace) -> list[Variant]:
     """The evaluations of each model that the command line asks for, "as trained" first."""
     if not args.bc_weights and not args.adaptations:
-        return [Variant("as_trained"), Variant("within_data", within_data=True)]
-    chosen = [Variant("as_trained")] + [Variant(f"w_bc_{w:g}", bc_weight=w) for w in args.bc_weights or []]
-    for spec in args.adaptations or []:
-        label, _, options = spec.partition("=")
-        chosen.append(Variant(f"adapt_{label}", adapt=json.loads(options or "{}")))
+        chosen = [Variant("as_trained"), Variant("within_data", within_data=True)]
+    else:
+        chosen = [Variant("as_trained")] + [Variant(f"w_bc_{w:g}", bc_weight=w) for w in args.bc_weights or []]
+        for spec in args.adaptations or []:
+            label, _, options = spec.partition("=")
+            chosen.append(Variant(f"adapt_{label}", adapt=json.loads(options or "{}")))
+    if args.choose_acting_range:
+        chosen.append(Variant("chosen", choose=True))
     return chosen
 
 
@@ -125,6 +135,12 @@ def run_cell(
             with Timer() as adapting:
                 model.adapt_weight(data.env_id, preferences, seed=seed + 1, replace=True, **variant.adapt)
             adapt_seconds = adapting.seconds
+        choice = None
+        if variant.choose:
+            # Its own episodes (a stream apart from the evaluation's), at the cell's adapted weights.
+            with Timer() as choosing:
+                choice = model.choose_acting_range(data.env_id, preferences, seed=seed + 2).as_dict()
+            choice["seconds"] = choosing.seconds
         with Timer() as timer:
             result = evaluate_pareto_front(
                 model, data.env_id, preferences, n_episodes=args.episodes, bc_weight=variant.bc_weight, seed=seed
@@ -136,7 +152,7 @@ def run_cell(
             "eu_beyond_range": float(utility[~inside].mean()) if (~inside).any() else None,
             "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
             "bc_weights": np.asarray(result.bc_weights).round(4).tolist(), "seconds": timer.seconds,
-            "adapt_seconds": adapt_seconds,
+            "adapt_seconds": adapt_seconds, "acting_range_choice": choice,
         }  # fmt: skip
         print(f"  {name} {variant.name}: Hv {result.hypervolume:.4g}, EU {result.expected_utility:.5g}", flush=True)
     store.save(name, cell)
@@ -201,6 +217,11 @@ def main() -> None:
         metavar="NAME=JSON",
         help="evaluate as trained and after adapting w_bc anew with these adapt_weight options, e.g. "
         '\'unclipped={"ratio_clip": null}\' \'oracle={"method": "oracle"}\'',
+    )
+    parser.add_argument(
+        "--choose-acting-range",
+        action="store_true",
+        help="also evaluate after model.choose_acting_range has set act_within_data_preferences from its own episodes",
     )
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"))
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/acting_range"))

@@ -3,6 +3,7 @@
 Importing the package registers the vector-reward MuJoCo env ids (``MO-HalfCheetah-v2``, ...) with Gymnasium.
 """
 
+from sb3_prmorl.acting_range import choose_acting_range
 from sb3_prmorl.adaptation import adapt_bc_weights
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.bc_weights import BCWeightTable
@@ -50,6 +51,7 @@ __all__ = [
     "ParetoFrontResult",
     "__version__",
     "adapt_bc_weights",
+    "choose_acting_range",
     "collect_d4morl",
     "collect_mosb",
     "embedded_dataset_path",

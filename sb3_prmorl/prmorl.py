@@ -11,6 +11,7 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from torch.nn.utils import clip_grad_norm_
 
+from sb3_prmorl.acting_range import ActingRangeChoice, choose_acting_range
 from sb3_prmorl.adaptation import adapt_bc_weights
 from sb3_prmorl.bc_weights import DEFAULT_BC_WEIGHT_MIN, BCWeightTable, resolve_bc_weights
 from sb3_prmorl.buffers import PreferenceBatch
@@ -454,6 +455,35 @@ class PRMORL(OfflineMOAlgorithm):
             )
         self.bc_weights = table
         return adapted
+
+    def choose_acting_range(
+        self,
+        env: GymEnv | str | None = None,
+        preference: np.ndarray | list[float] | None = None,
+        n_trajectories: int = 10,
+        seed: int = 0,
+        **kwargs: Any,
+    ) -> ActingRangeChoice:
+        """
+        Choose :attr:`act_within_data_preferences` from a few trajectories: the target preferences beyond the
+        data's range run in both modes, and the one with the higher mean utility is kept
+        (:func:`sb3_prmorl.acting_range.choose_acting_range`; best after :meth:`adapt_weight`). ``save`` keeps it.
+
+        :param env: an env id or env; ``None`` uses the model's env, else the dataset's env id
+        :param preference: one preference or one per row; ``None`` is the evaluation grid
+        :param n_trajectories: episodes per preference beyond the range and mode
+        :param seed: seed of the episode resets
+        :param kwargs: rollout options (``max_steps``, ``env_kwargs``, ``backend``, ...)
+        :return: the choice and the utilities it rests on
+        """
+        return choose_acting_range(
+            self,
+            self.env if env is None and self.env is not None else env,
+            preference,
+            n_trajectories=n_trajectories,
+            seed=seed,
+            **kwargs,
+        )
 
     def export_onnx(self, path: str | os.PathLike[str]) -> Path:
         """

@@ -46,6 +46,7 @@ DEFAULT_NTHREAD = 2
 #: Seed streams, so that evaluation and weight adaptation never reuse each other's episode seeds.
 EVALUATION_STREAM = 0
 ADAPTATION_STREAM = 1
+ACTING_RANGE_STREAM = 2
 #: The most episodes stepped together by default: each MuJoCo env holds about 1 MB, and the rollout engine keeps
 #: its envs between calls, so the oracle's 101 x 20 x 5 episodes go in several batches.
 MAX_BATCH_EPISODES = 2048

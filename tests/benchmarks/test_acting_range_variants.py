@@ -20,11 +20,14 @@ from sb3_prmorl.toy import small_policy_kwargs  # noqa: E402
 NAME = "halfcheetah-amateur_mse_s0"
 
 
-def _args(tmp_path: Path, bc_weights: list[float] | None, adaptations: list[str] | None = None) -> argparse.Namespace:
+def _args(
+    tmp_path: Path, bc_weights: list[float] | None, adaptations: list[str] | None = None, choose: bool = False
+) -> argparse.Namespace:
     return argparse.Namespace(
         models=tmp_path / "models",
         bc_weights=bc_weights,
         adaptations=adaptations,
+        choose_acting_range=choose,
         preferences=3,
         episodes=1,
         diffusion_candidates=4,
@@ -74,6 +77,21 @@ def test_adapting_anew_with_other_settings(embedded_dataset, tmp_path: Path) -> 
     weights = model.adapt_weight("MO-HalfCheetah-v2", preferences, n_iterations=1, n_trajectories=2,
                                  ratio_clip=None, seed=1, replace=True)  # fmt: skip
     assert cell["adapt_quick"]["bc_weights"] == np.round(weights, 4).tolist() != [0.5] * 3
+
+
+def test_the_chosen_acting_range_beside_both_modes(embedded_dataset, tmp_path: Path) -> None:
+    path = _stored_model(embedded_dataset, tmp_path)
+    store = core.CellStore(tmp_path / "cells")
+    acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, None, choose=True), store)
+    cell = store.load(NAME)
+    assert cell["variants"] == ["as_trained", "within_data", "chosen"]
+    choice = cell["chosen"]["acting_range_choice"]
+    # The same choice by hand, seeded as the cells are; the chosen front is that mode's, on the same episodes.
+    model = PRMORL.load(path, dataset=embedded_dataset)
+    by_hand = model.choose_acting_range("MO-HalfCheetah-v2", acting_range.grid_subset(2, 3), seed=2).as_dict()
+    assert {key: choice[key] for key in by_hand} == by_hand and choice["n_beyond"] > 0
+    chosen_mode = "within_data" if choice["within_data"] else "as_trained"
+    assert cell["chosen"]["mean_returns"] == cell[chosen_mode]["mean_returns"]
 
 
 def test_a_cell_of_other_variants_is_kept_and_named(embedded_dataset, tmp_path: Path, capsys) -> None:

@@ -35,7 +35,9 @@ def test_acting_range_keeps_a_cell_of_other_data_and_names_it(embedded_dataset, 
     store = core.CellStore(tmp_path / "cells")
     stored = {"cell": "halfcheetah-amateur_mse_s0", "data_fingerprint": "0" * 64}
     store.save("halfcheetah-amateur_mse_s0", stored)
-    args = argparse.Namespace(models=tmp_path / "no_models", bc_weights=None, adaptations=None)
+    args = argparse.Namespace(
+        models=tmp_path / "no_models", bc_weights=None, adaptations=None, choose_acting_range=False
+    )
     acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, args, store)
     assert "halfcheetah-amateur_mse_s0: kept, but made on other data" in capsys.readouterr().out
     assert store.load("halfcheetah-amateur_mse_s0") == stored
