@@ -271,6 +271,9 @@ METHODS: dict[str, Method] = {
     # MOSB HalfCheetah: MSE's eta 0.1 (the paper's 0.01 collapsed a seed); the paper gives every regulariser one
     # eta per env, and the CVAE's BC term (reconstruction error + 0.5 KL) is on the MSE term's scale.
     "cvae-eta0.1": _prmorl("PRMORL CVAE, eta 0.1", "CVAEPolicy", "cvae", bc_scale=0.1),
+    # At eta 0.1 (seed 0) it stood still at every w_bc, 1 included. A likely cause, not yet tested: the Q term
+    # trains the decoder at the prior's latents, the BC term (KL included, weighted by eta w_bc) at the encoder's.
+    "cvae-eta1": _prmorl("PRMORL CVAE, eta 1", "CVAEPolicy", "cvae", bc_scale=1.0),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
     # Issue 15's policy_delay 1 against 2 for every regulariser (the Diffusion default is 1).
     "diffusion-delay2": _prmorl("PRMORL Diffusion, policy_delay 2", "DiffusionPolicy", "diffusion", policy_delay=2),
