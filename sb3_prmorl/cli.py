@@ -103,6 +103,8 @@ def _evaluate_and_report(
             progress_bar=args.progress,
         )
         print(f"adapted w_bc at {len(preferences)} preferences ({args.adapt}) in {time.perf_counter() - started:.1f} s")
+    if args.choose_acting_range:
+        _choose_acting_range(model, args, preferences)
     result = evaluate_pareto_front(
         model,
         args.env,
@@ -181,6 +183,23 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
     _evaluate_and_report(model, args, Path(args.output) if args.output else None, dataset, Path(args.model).stem)
 
 
+def _choose_acting_range(model: PRMORL, args: argparse.Namespace, preferences: np.ndarray) -> None:
+    """Set ``act_within_data_preferences`` from its own episodes (seeded two above the evaluation's)."""
+    if not isinstance(model, PRMORL):
+        raise CommandError(f"--choose-acting-range needs a PRMORL model, not {type(model).__name__}")
+    choice = model.choose_acting_range(
+        args.env, preferences, seed=args.seed + 2, max_steps=args.max_steps, progress_bar=args.progress
+    )
+    if choice.n_beyond == 0:
+        print("acting range: no preference lies beyond the data's, nothing to choose")
+        return
+    mode = "within the data's preferences" if choice.within_data else "at the preferences given"
+    print(
+        f"acting range: {mode} (mean utility beyond the data's range: given {choice.utility_as_given:.4g}, "
+        f"within {choice.utility_within:.4g}, {choice.n_beyond} preferences x {choice.n_trajectories} episodes)"
+    )
+
+
 def cmd_adapt(args: argparse.Namespace) -> None:
     """Adapt w_bc per preference and save the model with the weights."""
     model = _load_model(args.model)
@@ -199,6 +218,8 @@ def cmd_adapt(args: argparse.Namespace) -> None:
         progress_bar=args.progress,
         **(gradient if args.method == "gradient" else {}),
     )
+    if args.choose_acting_range:
+        _choose_acting_range(model, args, preferences)
     output = args.output or args.model
     model.save(output)
     print(
@@ -271,6 +292,16 @@ def _add_evaluation_arguments(parser: argparse.ArgumentParser) -> None:
         help="adapt w_bc per preference before evaluating (default: gradient, Algorithm 2)",
     )
     parser.add_argument("--max-steps", type=int, help="cut episodes after this many steps (default: the env's)")
+    _add_acting_range_argument(parser)
+
+
+def _add_acting_range_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--choose-acting-range",
+        action="store_true",
+        help="after adapting, choose whether to act within the data's preferences from 10 episodes per preference "
+        "beyond them in each mode (PRMORL.choose_acting_range)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -331,6 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
     adapt.add_argument("--max-steps", type=int)
     adapt.add_argument("--seed", type=int, default=0)
     adapt.add_argument("--output", help="where to save the adapted model (default: overwrite MODEL)")
+    _add_acting_range_argument(adapt)
     _add_threads_argument(adapt)
     adapt.set_defaults(func=cmd_adapt)
 

@@ -58,6 +58,18 @@ def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
         assert (tmp_path / "p.png").stat().st_size > 0
 
 
+def test_train_evaluate_chooses_the_acting_range(dataset_file, tmp_path, capsys):
+    run = tmp_path / "run"
+    args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "10", "--batch-size", "16", "--evaluate"]
+    assert main([*args, *FAST, "--choose-acting-range", "--output", str(run)]) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("acting range:"))
+    # The saved model acts in the mode the line names, and that mode had the higher utility.
+    within = PRMORL.load(run / "model.zip").act_within_data_preferences
+    assert ("within the data's preferences" in line) is within, line
+    given, inside = (float(part.split()[-1]) for part in line.split("range: ")[-1].split(",")[:2])
+    assert within is (inside > given), line
+
+
 def test_plot_without_matplotlib_is_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib fails
     monkeypatch.setitem(sys.modules, "matplotlib.figure", None)
