@@ -3,8 +3,9 @@
 Trained with theta 0, PRMORL's networks see only the data's behaviour preferences; beyond their range a model
 either acts at the preference given (the networks extrapolate) or at the nearest preference inside the range
 (``act_within_data_preferences``). Which of the two serves the preferences better depends on the data: on the
-stored learning-curve models (``benchmarks/acting_range.py``, 3 seeds, 101 x 5), acting within raised the EU of
-every regulariser on HalfCheetah amateur and lowered it (and the Hv by 4 to 8%) on Swimmer amateur. So, as
+stored learning-curve models (``benchmarks/acting_range.py``, 3 seeds), acting within raised the EU of the MSE and
+CVAE policies on HalfCheetah amateur and lowered it (and the Hv by 4 to 8%) on Swimmer amateur, while the Diffusion
+policy gained on both. So, as
 Algorithm 2 tunes ``w_bc`` from rollouts, :func:`choose_acting_range` tunes this switch: it runs the target
 preferences that lie beyond the range in both modes, on the same resets, and keeps the mode whose mean utility
 ``w . R`` is higher.
@@ -109,10 +110,15 @@ def choose_acting_range(
     weights = np.repeat(resolve_bc_weights(model, beyond, None), n_trajectories)
     seeds = episode_seeds(seed, len(beyond), n_trajectories, ACTING_RANGE_STREAM).reshape(-1)
     utilities = {}
-    for within in (False, True):
-        model.act_within_data_preferences = within
-        returns = rollout_preferences(model, env_id, rows, weights, seeds, **options).returns
-        utilities[within] = float((returns * rows).sum(axis=1).mean())
+    before = model.act_within_data_preferences
+    try:
+        for within in (False, True):
+            model.act_within_data_preferences = within
+            returns = rollout_preferences(model, env_id, rows, weights, seeds, **options).returns
+            utilities[within] = float((returns * rows).sum(axis=1).mean())
+    except BaseException:
+        model.act_within_data_preferences = before  # a failed rollout leaves the model as it was
+        raise
     choice = utilities[True] > utilities[False]
     model.act_within_data_preferences = choice
     return ActingRangeChoice(choice, len(beyond), n_trajectories, utilities[False], utilities[True])

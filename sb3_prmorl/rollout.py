@@ -43,7 +43,7 @@ BACKENDS = ("auto", "gymnasium", "mujoco")
 #: Threads of MuJoCo's batched stepping.
 DEFAULT_NTHREAD = 2
 
-#: Seed streams, so that evaluation and weight adaptation never reuse each other's episode seeds.
+#: Seed streams, so that evaluation, weight adaptation and the acting-range choice never reuse each other's seeds.
 EVALUATION_STREAM = 0
 ADAPTATION_STREAM = 1
 ACTING_RANGE_STREAM = 2

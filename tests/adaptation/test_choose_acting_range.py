@@ -82,6 +82,14 @@ def test_bad_input_is_refused():
         choose_acting_range(model, TOY_ENV_ID)
 
 
+def test_a_failed_rollout_leaves_the_mode_as_it_was():
+    model = RangeModel(extrapolates_well=True)
+    model.act_within_data_preferences = True
+    with pytest.raises(Exception, match="ToyMO-v999"):
+        choose_acting_range(model, "ToyMO-v999", [[0.0, 1.0]])
+    assert model.act_within_data_preferences is True
+
+
 def test_a_prmorl_model_keeps_its_choice_through_save_and_load(tmp_path):
     rng = np.random.default_rng(0)
     batch = run_episodes(TOY_ENV_ID, lambda obs, idx: rng.uniform(-1, 1, (len(obs), 2)), seeds=range(40), record=True)
