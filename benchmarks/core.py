@@ -274,6 +274,16 @@ METHODS: dict[str, Method] = {
     # At eta 0.1 (seed 0) it stood still at every w_bc, 1 included. A likely cause, not yet tested: the Q term
     # trains the decoder at the prior's latents, the BC term (KL included, weighted by eta w_bc) at the encoder's.
     "cvae-eta1": _prmorl("PRMORL CVAE, eta 1", "CVAEPolicy", "cvae", bc_scale=1.0),
+    # At eta 1 the decoder still stopped imitating where it acts (z = 0): the BC term trained it at the collapsed
+    # posterior's latents (norm about 3.5), the Q term in the clipped box. Clipping the posterior's samples to the box
+    # restored imitation at z = 0 in a 2,000-step diagnostic (squared action error 0.05 against 0.39).
+    "cvae-eta1-clipz": _prmorl(
+        "PRMORL CVAE, eta 1, posterior latents clipped",
+        "CVAEPolicy",
+        "cvae",
+        bc_scale=1.0,
+        policy_kwargs={"actor_kwargs": {"clip_posterior_latents": True}},
+    ),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
     # Issue 15's policy_delay 1 against 2 for every regulariser (the Diffusion default is 1).
     "diffusion-delay2": _prmorl("PRMORL Diffusion, policy_delay 2", "DiffusionPolicy", "diffusion", policy_delay=2),

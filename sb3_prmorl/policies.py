@@ -146,6 +146,12 @@ class CVAEActor(nn.Module):
     :param latent_dim: latent size (``None``: ``2 * action_dim``)
     :param kl_weight: weight of the KL term in the behaviour-cloning loss
     :param latent_clip: latent samples are clipped to ``[-latent_clip, latent_clip]`` when acting
+    :param clip_posterior_latents: clip the encoder's latent samples of the behaviour-cloning loss to the same box,
+        so that the decoder imitates at the latents it acts with. Off (the paper's ELBO), the encoder collapses
+        to the prior and the loss trains the decoder at latents of norm about ``sqrt(latent_dim)``, while the Q
+        term and acting use the clipped box or ``z = 0``: at a small eta the decoder then serves the two apart,
+        by the latents' norm, and stops imitating where it acts (MOSB HalfCheetah medium, eta 1, 10k steps:
+        squared action error at ``w_bc = 1`` 0.53 at ``z = 0`` against 0.04 at posterior latents).
     """
 
     def __init__(
@@ -156,8 +162,10 @@ class CVAEActor(nn.Module):
         latent_dim: int | None = None,
         kl_weight: float = 0.5,
         latent_clip: float = 0.5,
+        clip_posterior_latents: bool = False,
     ) -> None:
         super().__init__()
+        self.clip_posterior_latents = clip_posterior_latents
         self.latent_dim = latent_dim or 2 * action_dim
         self.kl_weight = kl_weight
         self.latent_clip = latent_clip
@@ -182,6 +190,8 @@ class CVAEActor(nn.Module):
         mean, log_std = self.encoder(th.cat((condition, actions), dim=1)).chunk(2, dim=1)
         log_std = log_std.clamp(-4.0, 15.0)
         latent = mean + log_std.exp() * th.randn_like(mean)
+        if self.clip_posterior_latents:
+            latent = latent.clamp(-self.latent_clip, self.latent_clip)
         reconstruction = (self.decode(condition, latent) - actions).pow(2).mean(dim=1)
         kl = -0.5 * (1.0 + 2.0 * log_std - mean.pow(2) - (2.0 * log_std).exp()).mean(dim=1)
         return reconstruction + self.kl_weight * kl
