@@ -185,11 +185,12 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
 def _choose_acting_range(model: PRMORL, args: argparse.Namespace, preferences: np.ndarray) -> None:
     """Set ``act_within_data_preferences`` from its own episodes (seeded two above the evaluation's)."""
-    if not isinstance(model, PRMORL):
-        raise CommandError(f"--choose-acting-range needs a PRMORL model, not {type(model).__name__}")
-    choice = model.choose_acting_range(
-        args.env, preferences, seed=args.seed + 2, max_steps=args.max_steps, progress_bar=args.progress
-    )
+    try:
+        choice = model.choose_acting_range(
+            args.env, preferences, seed=args.seed + 2, max_steps=args.max_steps, progress_bar=args.progress
+        )
+    except ValueError as error:  # a model without a recorded data range
+        raise CommandError(f"--choose-acting-range: {error}") from error
     if choice.n_beyond == 0:
         print("acting range: no preference lies beyond the data's, nothing to choose")
         return

@@ -69,6 +69,13 @@ def test_train_evaluate_chooses_the_acting_range(dataset_file, tmp_path, capsys)
     given, inside = (float(part.split()[-1]) for part in line.split("range: ")[-1].split(",")[:2])
     assert within is (inside > given), line
 
+    # A model that does not know its data's range gets one line and exit code 2.
+    model = PRMORL.load(run / "model.zip")
+    model.data_preference_range = None
+    model.save(tmp_path / "no_range.zip")
+    assert main(["evaluate", str(tmp_path / "no_range.zip"), *FAST, "--adapt", "none", "--choose-acting-range"]) == 2
+    assert "--choose-acting-range: the model has no data_preference_range" in capsys.readouterr().err
+
 
 def test_plot_without_matplotlib_is_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib fails
