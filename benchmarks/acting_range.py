@@ -127,8 +127,10 @@ def run_cell(
         "data_preference_range": model.data_preference_range, "variants": [v.name for v in evaluations],
         "adaptations": {v.name: v.adapt for v in evaluations if v.adapt is not None},
     }  # fmt: skip
+    stored_weights = model.bc_weights
     for variant in evaluations:
         model.act_within_data_preferences = variant.within_data
+        model.bc_weights = stored_weights  # an earlier variant's re-adaptation must not carry over
         adapt_seconds = None
         if variant.adapt is not None:
             # As the learning-curve cells adapt: at the evaluation preferences, seeded one above the episodes.

@@ -94,6 +94,18 @@ def test_the_chosen_acting_range_beside_both_modes(embedded_dataset, tmp_path: P
     assert cell["chosen"]["mean_returns"] == cell[chosen_mode]["mean_returns"]
 
 
+def test_the_choice_after_a_re_adaptation_acts_with_the_stored_weights(embedded_dataset, tmp_path: Path) -> None:
+    _stored_model(embedded_dataset, tmp_path)
+    store = core.CellStore(tmp_path / "cells")
+    options = '{"n_iterations": 1, "n_trajectories": 2}'
+    args = _args(tmp_path, None, [f"quick={options}"], choose=True)
+    acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, args, store)
+    cell = store.load(NAME)
+    assert cell["variants"] == ["as_trained", "adapt_quick", "chosen"]
+    assert cell["adapt_quick"]["bc_weights"] != [0.5] * 3
+    assert cell["chosen"]["bc_weights"] == cell["as_trained"]["bc_weights"] == [0.5] * 3
+
+
 def test_a_cell_of_other_variants_is_kept_and_named(embedded_dataset, tmp_path: Path, capsys) -> None:
     store = core.CellStore(tmp_path / "cells")
     stored = {"cell": NAME, "data_fingerprint": embedded_dataset.fingerprint()}  # the two acting ranges
