@@ -20,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
+from sb3_prmorl.adaptation import AdaptationRollouts
 from sb3_prmorl.bc_weights import resolve_bc_weights
 from sb3_prmorl.preferences import check_preferences, clip_preferences, evaluation_preferences
 from sb3_prmorl.rollout import ACTING_RANGE_STREAM, episode_seeds, resolve_env, rollout_preferences
@@ -87,8 +88,8 @@ def choose_acting_range(
     :param preferences: the target preferences; ``None`` is the evaluation grid (101 for 2 objectives)
     :param n_trajectories: episodes per preference beyond the range and mode (>= 1)
     :param seed: seed of the episode resets
-    :param rollout_options: options of :func:`~sb3_prmorl.rollout.rollout_preferences` (``max_steps``,
-        ``env_kwargs``, ``backend``, ...)
+    :param rollout_options: fields of :class:`~sb3_prmorl.adaptation.AdaptationRollouts` (``max_steps``,
+        ``env_kwargs``, ``backend``, ...), as adaptation takes them
     :return: the choice and the utilities it rests on
     :raises ValueError: for a model without a recorded data range, or ``n_trajectories < 1``
     """
@@ -105,7 +106,7 @@ def choose_acting_range(
         current = bool(model.act_within_data_preferences)
         return ActingRangeChoice(current, 0, n_trajectories, None, None)
     env_id, made_kwargs = resolve_env(env, model)
-    options = {**rollout_options, "env_kwargs": {**made_kwargs, **(rollout_options.get("env_kwargs") or {})}}
+    options = AdaptationRollouts(**rollout_options).options(made_kwargs)
     rows = np.repeat(beyond, n_trajectories, axis=0)
     weights = np.repeat(resolve_bc_weights(model, beyond, None), n_trajectories)
     seeds = episode_seeds(seed, len(beyond), n_trajectories, ACTING_RANGE_STREAM).reshape(-1)

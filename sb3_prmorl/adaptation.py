@@ -189,10 +189,12 @@ class AdaptationRollouts:
     progress_bar: bool = False
     max_batch_episodes: int | None = MAX_BATCH_EPISODES
 
-
-def _rollout_options(rollouts: AdaptationRollouts, made_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The rollouts' settings, with the arguments the env was made with under those given."""
-    return {**asdict(rollouts), "env_kwargs": {**made_kwargs, **(rollouts.env_kwargs or {})}}
+    def options(self, made_kwargs: dict[str, Any]) -> dict[str, Any]:
+        """
+        Keyword arguments of :func:`~sb3_prmorl.rollout.rollout_preferences`: these settings, with the arguments
+        the env was made with under the ``env_kwargs`` given.
+        """
+        return {**asdict(self), "env_kwargs": {**made_kwargs, **(self.env_kwargs or {})}}
 
 
 #: The flat keyword of :func:`adapt_bc_weights` for each oracle setting.
@@ -347,7 +349,7 @@ def adapt_gradient(
     if not low <= start <= high:
         raise ValueError(f"init_mean must lie in [bc_weight_min, 1] = [{low}, {high}], got {start}")
     env_id, made_kwargs = resolve_env(env, model)
-    options = _rollout_options(rollouts, made_kwargs)
+    options = rollouts.options(made_kwargs)
     n_iterations, n_trajectories = settings.n_iterations, settings.n_trajectories
     min_std, max_std = settings.std_bounds
     n_prefs, n_objectives = prefs.shape
@@ -435,7 +437,7 @@ def adapt_oracle(
     prefs = _target_preferences(model, preferences)
     low, high = _weight_range(model)
     env_id, made_kwargs = resolve_env(env, model)
-    options = _rollout_options(rollouts, made_kwargs)
+    options = rollouts.options(made_kwargs)
     grid_size, n_episodes = settings.grid_size, settings.n_episodes
     n_prefs, n_objectives = prefs.shape
     grid = np.linspace(low, high, grid_size)
