@@ -73,6 +73,7 @@ from core import (
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
+from sb3_prmorl.acting_range import beyond_data_range
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset, in_preference_gaps
 from sb3_prmorl.evaluation import evaluate_pareto_front
@@ -542,10 +543,13 @@ def utility_split_lines(
 
 
 def in_behaviour_range(dataset: MODataset) -> Callable[[np.ndarray], np.ndarray]:
-    """Whether each preference lies within the per-objective range of the data's behaviour preferences."""
+    """
+    Whether each preference lies within the per-objective range of the data's behaviour preferences: the range of
+    the whole dataset (the same for every method), where a model's own range is that of its filtered data.
+    """
     behaviour = dataset.estimated_preferences()
-    low, high = behaviour.min(axis=0), behaviour.max(axis=0)
-    return lambda preferences: np.all((preferences >= low - 1e-9) & (preferences <= high + 1e-9), axis=1)
+    data_range = [behaviour.min(axis=0).tolist(), behaviour.max(axis=0).tolist()]
+    return lambda preferences: ~beyond_data_range(preferences, data_range)
 
 
 def column_label(method: str, cells: list[dict[str, Any]]) -> str:
