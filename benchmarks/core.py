@@ -284,6 +284,13 @@ METHODS: dict[str, Method] = {
         bc_scale=1.0,
         policy_kwargs={"actor_kwargs": {"clip_posterior_latents": True}},
     ),
+    # The clip at the D4MORL defaults: whether acting at z = 0 gains there too (there the BC term weighs more).
+    "cvae-clipz": _prmorl(
+        "PRMORL CVAE, posterior latents clipped",
+        "CVAEPolicy",
+        "cvae",
+        policy_kwargs={"actor_kwargs": {"clip_posterior_latents": True}},
+    ),
     "diffusion": _prmorl("PRMORL Diffusion", "DiffusionPolicy", "diffusion"),
     # Issue 15's policy_delay 1 against 2 for every regulariser (the Diffusion default is 1).
     "diffusion-delay2": _prmorl("PRMORL Diffusion, policy_delay 2", "DiffusionPolicy", "diffusion", policy_delay=2),
