@@ -77,7 +77,7 @@ from sb3_prmorl.acting_range import beyond_data_range
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset, in_preference_gaps
 from sb3_prmorl.evaluation import evaluate_pareto_front
-from sb3_prmorl.metrics import expected_utility_max
+from sb3_prmorl.metrics import expected_utility_max, hypervolume
 from sb3_prmorl.preferences import evaluation_preferences
 
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
@@ -510,6 +510,7 @@ def report(args: argparse.Namespace) -> None:
             in_behaviour_range(loaded[name]),
             f"inside and outside the data's range of behaviour preferences (w_1 in [{low:.2f}, {high:.2f}])",
         )
+        lines += coverage_lines(name, cells, loaded[name].behaviour_front(), data.reference(loaded[name].n_objectives))
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
@@ -539,6 +540,38 @@ def utility_split_lines(
     lines = [f"### EU {title}", "", "| method | inside | outside |", "| --- | --- | --- |"]
     lines += [f"| {label} | {format_value(v['inside'], 1, 5)} | {format_value(v['outside'], 1, 5)} |"
               for label, v in sorted(rows.items())]  # fmt: skip
+    return [*lines, ""]
+
+
+def coverage_lines(name: str, cells: list[dict[str, Any]], data_front: np.ndarray, reference: np.ndarray) -> list[str]:
+    """
+    How each method's front (last checkpoint) and the data's front B cover each other, mean ± std over seeds: the
+    hypervolume the front adds to B's, and the hypervolume of B's that the front leaves uncovered. A front can be
+    at or beyond B at every preference and still have less Hv than B, where it has gaps that B's points fill.
+    """
+    unit = DATASETS[name].hv_unit
+    behaviour_hv = hypervolume(data_front, reference)
+    rows: dict[str, tuple[list[float], list[float]]] = {}
+    for cell in cells:
+        if cell["dataset"] != name:
+            continue
+        point, variant = cell["checkpoints"][-1], main_variant(cell)
+        front = np.asarray(point[variant]["mean_returns"])
+        union = hypervolume(np.vstack((front, data_front)), reference)
+        beyond, uncovered = rows.setdefault(
+            f"{METHODS[cell['method']].label} ({variant}, step {point['step']})", ([], [])
+        )
+        beyond.append(union - behaviour_hv)
+        uncovered.append(union - hypervolume(front, reference))
+    lines = [
+        f"### Front against B (Hv in 1e{round(np.log10(unit))})",
+        "",
+        "| method | Hv beyond B | Hv of B left uncovered |",
+        "| --- | --- | --- |",
+    ]
+    lines += [
+        f"| {label} | {format_value(b, unit)} | {format_value(u, unit)} |" for label, (b, u) in sorted(rows.items())
+    ]
     return [*lines, ""]
 
 

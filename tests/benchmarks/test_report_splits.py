@@ -1,0 +1,36 @@
+"""The learning-curve report's splits: the grid at the data's range of behaviour preferences, and fronts against B."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+if str(BENCHMARKS) not in sys.path:
+    sys.path.insert(0, str(BENCHMARKS))
+
+import numpy as np  # noqa: E402
+from learning_curves import coverage_lines, in_behaviour_range  # noqa: E402
+
+
+def test_inside_is_the_per_objective_box_of_the_behaviour_preferences_bounds_included() -> None:
+    # behaviour preferences w_1 in [0.2, 0.6] (so w_2 in [0.4, 0.8])
+    dataset = SimpleNamespace(estimated_preferences=lambda: np.array([[0.2, 0.8], [0.5, 0.5], [0.6, 0.4]]))
+    grid = np.array([[0.0, 1.0], [0.19, 0.81], [0.2, 0.8], [0.4, 0.6], [0.6, 0.4], [0.61, 0.39], [1.0, 0.0]])
+    inside = in_behaviour_range(dataset)(grid)
+    np.testing.assert_array_equal(inside, [False, False, True, True, True, False, False])
+
+
+def _cell(seed: int, returns: list[list[float]]) -> dict:
+    point = {"step": 10, "adapted": {"mean_returns": returns}}
+    return {"dataset": "halfcheetah-amateur", "method": "mse", "seed": seed, "checkpoints": [point]}
+
+
+def test_front_against_b_gives_the_hypervolume_each_adds_to_the_other() -> None:
+    # B = {(2000, 1000)}: Hv 2e6 from the origin. Seed 0's front {(1000, 2000)} has the same Hv and their union 3e6:
+    # 1e6 beyond B, 1e6 of B uncovered. Seed 1's front holds B's point as well: 1e6 beyond, nothing uncovered.
+    cells = [_cell(0, [[1000.0, 2000.0]]), _cell(1, [[1000.0, 2000.0], [2000.0, 1000.0]])]
+    lines = coverage_lines("halfcheetah-amateur", cells, np.array([[2000.0, 1000.0]]), np.zeros(2))
+    assert lines[0] == "### Front against B (Hv in 1e6)"
+    assert lines[4] == "| PRMORL MSE (adapted, step 10) | 1 ± 0 | 0.5 ± 0.71 |"
