@@ -39,6 +39,7 @@ from sb3_prmorl.data import MODataset, collect_d4morl, load_d4rl, load_dataset, 
 from sb3_prmorl.data.preference_gaps import PREFERENCE_GAP_VARIANTS
 from sb3_prmorl.evaluation import ParetoFrontResult
 from sb3_prmorl.paper import MOSB_BC_SCALE
+from sb3_prmorl.precision import bf16_is_fast
 from sb3_prmorl.version import __version__
 
 # --- provenance -----------------------------------------------------------------------------------------------
@@ -63,11 +64,27 @@ def code_version() -> dict[str, Any]:
     return {"commit": git("rev-parse", "HEAD"), "library_changes": git("status", "--porcelain", "sb3_prmorl")}
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux's ``/proc/cpuinfo``), else what ``platform`` knows."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.partition(":")[2].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def machine_info() -> dict[str, Any]:
-    """The machine a result was measured on."""
+    """
+    The machine a result was measured on, with the precision PRMORL's default ``use_bf16=None`` trains in there
+    (``bf16``): bfloat16 only where the CPU has AMX or AVX512-BF16, so one seed's result differs between machines.
+    """
     return {
         "node": platform.node(),
         "processor": platform.processor() or platform.machine(),
+        "cpu_model": cpu_model(),
+        "bf16": bf16_is_fast("cpu"),
         "cpus": os.cpu_count(),
         "pid": os.getpid(),
         "torch_threads": th.get_num_threads(),

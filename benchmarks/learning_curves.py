@@ -468,6 +468,8 @@ def report(args: argparse.Namespace) -> None:
         )
         + ".",  # fmt: skip
         "",
+        precision_line(cells),
+        "",
     ]
     for name in datasets:
         data = DATASETS[name]
@@ -541,6 +543,17 @@ def utility_split_lines(
     lines += [f"| {label} | {format_value(v['inside'], 1, 5)} | {format_value(v['outside'], 1, 5)} |"
               for label, v in sorted(rows.items())]  # fmt: skip
     return [*lines, ""]
+
+
+def precision_line(cells: list[dict[str, Any]]) -> str:
+    """How many cells ran where the default precision is bfloat16, float32, or (older cells) was not recorded."""
+    recorded = [cell["machine"].get("bf16") for cell in cells]
+    counts = {label: sum(value is flag for value in recorded) for label, flag in (("bf16", True), ("float32", False))}
+    return (
+        "Default precision (`use_bf16=None`: bfloat16 where the CPU has AMX or AVX512-BF16) on the machine of each "
+        f"cell: bfloat16 {counts['bf16']}, float32 {counts['float32']}, not recorded {recorded.count(None)} (cells "
+        "made before the machine's record held it); one seed's result differs between the two."
+    )
 
 
 def coverage_lines(name: str, cells: list[dict[str, Any]], data_front: np.ndarray, reference: np.ndarray) -> list[str]:

@@ -14,6 +14,7 @@ if str(BENCHMARKS) not in sys.path:
 import core  # noqa: E402
 
 from sb3_prmorl import PAPER_SETTINGS  # noqa: E402
+from sb3_prmorl.precision import bf16_is_fast  # noqa: E402
 
 
 def test_cell_store_round_trips_and_never_replaces_on_create(tmp_path):
@@ -58,6 +59,8 @@ def test_provenance_and_timer():
     stamp = core.provenance()
     assert set(stamp) == {"command", "code", "machine", "load_average", "started_utc"}
     assert {"commit", "library_changes"} <= set(stamp["code"]) and stamp["started_utc"].endswith("Z")
+    # The precision the default use_bf16=None trains in on this machine, which changes one seed's result.
+    assert stamp["machine"]["bf16"] is bf16_is_fast("cpu") and stamp["machine"]["cpu_model"]
     timer = core.Timer()
     for _ in range(2):
         with timer:

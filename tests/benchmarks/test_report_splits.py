@@ -1,4 +1,5 @@
-"""The learning-curve report's splits: the grid at the data's range of behaviour preferences, and fronts against B."""
+"""The learning-curve report's splits: the grid at the data's range of behaviour preferences, fronts against B, and
+the cells by the precision of their machine."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ if str(BENCHMARKS) not in sys.path:
     sys.path.insert(0, str(BENCHMARKS))
 
 import numpy as np  # noqa: E402
-from learning_curves import coverage_lines, in_behaviour_range  # noqa: E402
+from learning_curves import coverage_lines, in_behaviour_range, precision_line  # noqa: E402
 
 
 def test_inside_is_the_per_objective_box_of_the_behaviour_preferences_bounds_included() -> None:
@@ -34,3 +35,8 @@ def test_front_against_b_gives_the_hypervolume_each_adds_to_the_other() -> None:
     lines = coverage_lines("halfcheetah-amateur", cells, np.array([[2000.0, 1000.0]]), np.zeros(2))
     assert lines[0] == "### Front against B (Hv in 1e6)"
     assert lines[4] == "| PRMORL MSE (adapted, step 10) | 1 ± 0 | 0.5 ± 0.71 |"
+
+
+def test_cells_are_counted_by_the_precision_their_machine_trains_in() -> None:
+    cells = [{"machine": {"bf16": True}}, {"machine": {"bf16": False}}, {"machine": {"bf16": False}}, {"machine": {}}]
+    assert "bfloat16 1, float32 2, not recorded 1 " in precision_line(cells)
