@@ -512,7 +512,8 @@ def report(args: argparse.Namespace) -> None:
             in_behaviour_range(loaded[name]),
             f"inside and outside the data's range of behaviour preferences (w_1 in [{low:.2f}, {high:.2f}])",
         )
-        lines += coverage_lines(name, cells, loaded[name].behaviour_front(), data.reference(loaded[name].n_objectives))
+        reference = data.reference(loaded[name].n_objectives)
+        lines += coverage_lines(name, cells, loaded[name].behaviour_front(), behaviour[name], reference)
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
@@ -548,22 +549,26 @@ def utility_split_lines(
 def precision_line(cells: list[dict[str, Any]]) -> str:
     """How many cells ran where the default precision is bfloat16, float32, or (older cells) was not recorded."""
     recorded = [cell["machine"].get("bf16") for cell in cells]
-    counts = {label: sum(value is flag for value in recorded) for label, flag in (("bf16", True), ("float32", False))}
+    bf16, float32, unknown = (sum(value is flag for value in recorded) for flag in (True, False, None))
     return (
         "Default precision (`use_bf16=None`: bfloat16 where the CPU has AMX or AVX512-BF16) on the machine of each "
-        f"cell: bfloat16 {counts['bf16']}, float32 {counts['float32']}, not recorded {recorded.count(None)} (cells "
+        f"cell: bfloat16 {bf16}, float32 {float32}, not recorded {unknown} (cells "
         "made before the machine's record held it); one seed's result differs between the two."
     )
 
 
-def coverage_lines(name: str, cells: list[dict[str, Any]], data_front: np.ndarray, reference: np.ndarray) -> list[str]:
+def coverage_lines(
+    name: str, cells: list[dict[str, Any]], data_front: np.ndarray, behaviour_hv: float, reference: np.ndarray
+) -> list[str]:
     """
     How each method's front (last checkpoint) and the data's front B cover each other, mean ± std over seeds: the
     hypervolume the front adds to B's, and the hypervolume of B's that the front leaves uncovered. A front can be
     at or beyond B at every preference and still have less Hv than B, where it has gaps that B's points fill.
+
+    :param data_front: B's points
+    :param behaviour_hv: B's Hv against ``reference``, as the report's B row gives it
     """
     unit = DATASETS[name].hv_unit
-    behaviour_hv = hypervolume(data_front, reference)
     rows: dict[str, tuple[list[float], list[float]]] = {}
     for cell in cells:
         if cell["dataset"] != name:

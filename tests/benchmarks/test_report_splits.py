@@ -32,7 +32,7 @@ def test_front_against_b_gives_the_hypervolume_each_adds_to_the_other() -> None:
     # B = {(2000, 1000)}: Hv 2e6 from the origin. Seed 0's front {(1000, 2000)} has the same Hv and their union 3e6:
     # 1e6 beyond B, 1e6 of B uncovered. Seed 1's front holds B's point as well: 1e6 beyond, nothing uncovered.
     cells = [_cell(0, [[1000.0, 2000.0]]), _cell(1, [[1000.0, 2000.0], [2000.0, 1000.0]])]
-    lines = coverage_lines("halfcheetah-amateur", cells, np.array([[2000.0, 1000.0]]), np.zeros(2))
+    lines = coverage_lines("halfcheetah-amateur", cells, np.array([[2000.0, 1000.0]]), 2e6, np.zeros(2))
     assert lines[0] == "### Front against B (Hv in 1e6)"
     assert lines[4] == "| PRMORL MSE (adapted, step 10) | 1 ± 0 | 0.5 ± 0.71 |"
 
