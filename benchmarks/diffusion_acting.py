@@ -1,5 +1,5 @@
 """
-The Diffusion policy's 101 x 5 evaluation: its wall-clock, and whether bfloat16 acting changes the front.
+The Diffusion policy's 101 x 5 evaluation: its wall-clock, and whether bfloat16 or fewer candidates change the front.
 
 For each seed: train a Diffusion PRMORL (the library's defaults; the committed cells predate them and used theta 1,
 learning rate 3e-4 and policy_delay 2) for ``--steps`` gradient steps in float32, then evaluate the paper's protocol
@@ -7,7 +7,10 @@ learning rate 3e-4 and policy_delay 2) for ``--steps`` gradient steps in float32
 ``default_bc_weight``) once with float32 acting and once under bfloat16 autocast (``model.use_bf16 = True``). The
 weight is fixed so that only the acting precision differs between the two fronts. Each seed is one resumable JSON
 cell, ``<out>/seed<k>.json``, written after training and after each front (the trained model is kept in
-``--cache``); ``--report`` prints the table over the cells.
+``--cache``); ``--report`` prints the table over the cells. Any D4MORL-style file serves (HalfCheetah, Swimmer:
+the models take the library's defaults for such data). The number of candidates changes only acting, so one
+``--out`` per ``--candidates`` over the same ``--cache`` (``--reuse-models``) compares counts on the same models
+and episodes; ``--report --compare DIR ...`` pairs their float32 fronts seed by seed.
 
 Usage::
 
@@ -18,6 +21,10 @@ Usage::
         --out benchmarks/results/diffusion_acting/threads2        # the same models' fronts timed on 2 threads
     python benchmarks/diffusion_acting.py --dataset ... --reuse-models --precisions bf16 --out DIR   # bf16 again
     python benchmarks/diffusion_acting.py --report --out DIR --reference benchmarks/results/diffusion_acting
+    python benchmarks/diffusion_acting.py --dataset ... --precisions fp32 --candidates 5 --out DIR/candidates5
+    python benchmarks/diffusion_acting.py --dataset ... --precisions fp32 --candidates 50 --reuse-models \\
+        --out DIR/candidates50
+    python benchmarks/diffusion_acting.py --report --compare DIR/candidates50 DIR/candidates5
 """
 
 from __future__ import annotations
@@ -139,6 +146,40 @@ def report(args: argparse.Namespace) -> None:
                   f"(mean ± std over seeds); fp32 seed std {spread:.4g}")  # fmt: skip
 
 
+def compare_report(folders: list[Path]) -> None:
+    """Print each folder's float32 front (mean ± std over the seeds all folders share) and its paired difference
+    from the first folder's, as markdown."""
+    fronts = [{c["seed"]: c for c in CellStore(f).cells() if "fp32" in c.get("fronts", {})} for f in folders]
+    seeds = sorted(set.intersection(*(set(f) for f in fronts)))
+    if not seeds:
+        raise SystemExit(f"no seed has a float32 front in every one of {', '.join(map(str, folders))}")
+    first = fronts[0][seeds[0]]
+    behaviour_hv = behaviour_row(load_dataset(first["dataset"]), np.zeros(2))[1]
+
+    def values(cells: dict[int, dict[str, Any]], key: str) -> list[float]:
+        return [cells[s]["fronts"]["fp32"][key] for s in seeds]
+
+    def spread(xs: list[float], scale: float = 1.0) -> str:
+        mean = statistics.mean(xs) / scale
+        return f"{mean:.4g} ± {statistics.stdev(xs) / scale:.2g}" if len(xs) > 1 else f"{mean:.4g}"
+
+    print(f"{first['dataset']}: {first['steps']} steps, seeds {seeds}; B = {behaviour_hv:.4g}; float32, fixed w_bc, "
+          f"101 preferences x {first['fronts']['fp32']['episodes']} episodes; mean ± std over seeds, difference "
+          f"from {folders[0]} paired by seed\n")  # fmt: skip
+    print("| folder | candidates | Hv / B | EU | Hv / B difference | EU difference | eval s (median) | commit |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    hv_first, eu_first = values(fronts[0], "hypervolume"), values(fronts[0], "expected_utility")
+    for folder, cells in zip(folders, fronts, strict=True):
+        hv, eu = values(cells, "hypervolume"), values(cells, "expected_utility")
+        hv_diff = [a - b for a, b in zip(hv, hv_first, strict=True)]
+        eu_diff = [a - b for a, b in zip(eu, eu_first, strict=True)]
+        candidates = {cells[s]["fronts"]["fp32"]["candidates"] for s in seeds}
+        commits = {cells[s]["code"]["commit"][:7] for s in seeds}
+        print(f"| {folder.name} | {', '.join(map(str, sorted(candidates)))} | {spread(hv, behaviour_hv)} | "
+              f"{spread(eu)} | {spread(hv_diff, behaviour_hv)} | {spread(eu_diff)} | "
+              f"{statistics.median(values(cells, 'seconds')):.0f} | {', '.join(sorted(commits))} |")  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--dataset", type=Path, help="a HalfCheetah dataset file (benchmarks/d4morl_datasets.py)")
@@ -155,9 +196,12 @@ def main() -> None:
     parser.add_argument("--precisions", nargs="+", default=list(PRECISIONS), choices=PRECISIONS)
     parser.add_argument("--reference", type=Path, help="--report: take missing float32 fronts from the cells here")
     parser.add_argument("--report", action="store_true", help="only print the table over the finished cells")
+    parser.add_argument(
+        "--compare", nargs="+", type=Path, metavar="DIR", help="--report: pair these folders' float32 fronts by seed"
+    )
     args = parser.parse_args()
     if args.report:
-        report(args)
+        compare_report(args.compare) if args.compare else report(args)
         return
     if args.dataset is None:
         parser.error("--dataset is required to run cells")
