@@ -5,18 +5,18 @@ and on.
 Trained with theta 0, a PRMORL model's actor and critic have seen only the data's behaviour preferences; the
 evaluation grid runs beyond them. This reloads the models that ``benchmarks/learning_curves.py`` kept (its
 ``--cache`` folder; the model of a cell is the one of its last checkpoint, with its adapted ``w_bc`` where it was
-adapted) and evaluates each twice on the same episodes, as trained and acting at the nearest preference inside the
-data's range. One cell per (dataset, method, seed) in ``<out>/cells``, with provenance; ``--report`` writes the
-table. The EU is split into the preferences inside the data's range and those beyond it.
+adapted) and evaluates each twice on the same episodes: acting at the preference given, and at the nearest
+preference inside the data's range. One cell per (dataset, method, seed) in ``<out>/cells``, with provenance;
+``--report`` writes the table. The EU is split into the preferences inside the data's range and those beyond it.
 
-With ``--bc-weights W ...`` each model is evaluated instead as trained (with its adapted ``w_bc`` where it was
-adapted) and at each fixed ``w_bc`` W, on the same episodes: the front along the behaviour-cloning dimension of the
-preference (``w_bc = 1`` is the actor's pure imitation end), and how well Algorithm 2's choice compares. With
-``--adaptations NAME=JSON ...`` (alone or beside ``--bc-weights``) it is also evaluated after adapting ``w_bc``
-anew with those ``adapt_weight`` options, at the evaluation preferences with the cells' seed: other settings of
-Algorithm 2, or the oracle grid. With ``--choose-acting-range`` each model is evaluated once more after
-``model.choose_acting_range`` (10 episodes per preference beyond the data's range in each mode, seeded two above the
-episodes) has chosen between the two.
+With ``--bc-weights W ...`` each model is evaluated instead as trained (its own acting range, and its adapted
+``w_bc`` where it was adapted) and at each fixed ``w_bc`` W, on the same episodes: the front along the
+behaviour-cloning dimension of the preference (``w_bc = 1`` is the actor's pure imitation end), and how well
+Algorithm 2's choice compares. With ``--adaptations NAME=JSON ...`` (alone or beside ``--bc-weights``) it is also
+evaluated after adapting ``w_bc`` anew with those ``adapt_weight`` options, at the evaluation preferences with the
+cells' seed: other settings of Algorithm 2, or the oracle grid. With ``--choose-acting-range`` each model is
+evaluated once more after ``model.choose_acting_range`` (10 episodes per preference beyond the data's range in each
+mode, seeded two above the episodes) has chosen between the two.
 
 Usage::
 
@@ -65,7 +65,8 @@ class Variant:
     One evaluation of a stored model.
 
     :param name: its key in the cell
-    :param within_data: ``act_within_data_preferences``
+    :param within_data: ``act_within_data_preferences``; ``None`` keeps the model's own (as it was saved: on for
+        a Diffusion model trained at theta 0, off for MSE and CVAE)
     :param bc_weight: a fixed ``w_bc`` at every preference; ``None`` acts with the model's table
     :param adapt: options of ``model.adapt_weight`` to adapt ``w_bc`` anew before evaluating (``None``: keep the
         stored table)
@@ -74,16 +75,16 @@ class Variant:
     """
 
     name: str
-    within_data: bool = False
+    within_data: bool | None = None
     bc_weight: float | None = None
     adapt: dict[str, Any] | None = None
     choose: bool = False
 
 
 def variants(args: argparse.Namespace) -> list[Variant]:
-    """The evaluations of each model that the command line asks for, "as trained" first."""
+    """The evaluations of each model that the command line asks for: the two acting ranges, or "as trained" first."""
     if not args.bc_weights and not args.adaptations:
-        chosen = [Variant("as_trained"), Variant("within_data", within_data=True)]
+        chosen = [Variant("given_preference", within_data=False), Variant("within_data", within_data=True)]
     else:
         chosen = [Variant("as_trained")] + [Variant(f"w_bc_{w:g}", bc_weight=w) for w in args.bc_weights or []]
         for spec in args.adaptations or []:
@@ -127,9 +128,9 @@ def run_cell(
         "data_preference_range": model.data_preference_range, "variants": [v.name for v in evaluations],
         "adaptations": {v.name: v.adapt for v in evaluations if v.adapt is not None},
     }  # fmt: skip
-    stored_weights = model.bc_weights
+    stored_weights, own_range = model.bc_weights, model.act_within_data_preferences
     for variant in evaluations:
-        model.act_within_data_preferences = variant.within_data
+        model.act_within_data_preferences = own_range if variant.within_data is None else variant.within_data
         model.bc_weights = stored_weights  # an earlier variant's re-adaptation must not carry over
         adapt_seconds = None
         if variant.adapt is not None:
@@ -155,6 +156,7 @@ def run_cell(
             "mean_returns": np.asarray(result.mean_returns).round(3).tolist(),
             "bc_weights": np.asarray(result.bc_weights).round(4).tolist(), "seconds": timer.seconds,
             "adapt_seconds": adapt_seconds, "acting_range_choice": choice,
+            "act_within_data_preferences": model.act_within_data_preferences,
         }  # fmt: skip
         print(f"  {name} {variant.name}: Hv {result.hypervolume:.4g}, EU {result.expected_utility:.5g}", flush=True)
     store.save(name, cell)
@@ -163,6 +165,12 @@ def run_cell(
 def stored_variants(cell: dict[str, Any]) -> list[str]:
     """The variants a cell holds (cells made before ``--bc-weights`` existed hold the two acting ranges)."""
     return cell.get("variants", ["as_trained", "within_data"])
+
+
+def acted_at_given_preference(cell: dict[str, Any]) -> bool:
+    """Whether the cell predates per-variant acting ranges: then every variant but ``within_data`` acted at the
+    preference given, "as_trained" too, whatever the model's own setting."""
+    return any("act_within_data_preferences" not in cell[name] for name in stored_variants(cell))
 
 
 def report(args: argparse.Namespace) -> None:
@@ -177,10 +185,19 @@ def report(args: argparse.Namespace) -> None:
         "",
         f"Made by `benchmarks/acting_range.py` from `{args.out.name}/cells/` (each records its command, commit, model "
         "and protocol). Each learning-curve model (its last checkpoint) evaluated on the same episodes in each "
-        "variant: as trained (with its adapted `w_bc` where it was adapted); with `act_within_data_preferences=True`; "
-        "or at a fixed `w_bc`. EU beyond: over the evaluation preferences outside the data's range of behaviour "
+        "variant: as trained (with its adapted `w_bc` where it was adapted, and its own acting range); at the "
+        "preference given or within the data's preferences (`act_within_data_preferences` off or on); or at a fixed "
+        "`w_bc`. EU beyond: over the evaluation preferences outside the data's range of behaviour "
         "preferences. Mean ± std over seeds (n).",
     ]
+    legacy = sorted({c["method"] for c in cells if acted_at_given_preference(c)})
+    if any(METHODS[m].policy == "DiffusionPolicy" for m in legacy):
+        lines += [
+            "",
+            "Cells that do not record each variant's `act_within_data_preferences` acted at the preference given in "
+            "every variant but `within data`, as trained included, while a Diffusion model trained at theta 0 acts "
+            "within the data's preferences: their Diffusion rows' \"as trained\" is acting at the preference given.",
+        ]
     for names, by_method in sorted(groups.items()):
         keys = [("hypervolume", "Hv"), ("expected_utility", "EU")]
         if "within_data" in names:

@@ -34,9 +34,10 @@ def _args(
     )
 
 
-def _stored_model(embedded_dataset, tmp_path: Path) -> Path:
+def _stored_model(embedded_dataset, tmp_path: Path, within_data: bool = False) -> Path:
     model = PRMORL("MSEPolicy", dataset=embedded_dataset, seed=0, policy_kwargs=small_policy_kwargs("MSEPolicy"))
     model.learn(20)
+    model.act_within_data_preferences = within_data
     path = tmp_path / "models" / f"{NAME}.zip"
     path.parent.mkdir()
     model.save(path)
@@ -84,13 +85,13 @@ def test_the_chosen_acting_range_beside_both_modes(embedded_dataset, tmp_path: P
     store = core.CellStore(tmp_path / "cells")
     acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, None, choose=True), store)
     cell = store.load(NAME)
-    assert cell["variants"] == ["as_trained", "within_data", "chosen"]
+    assert cell["variants"] == ["given_preference", "within_data", "chosen"]
     choice = cell["chosen"]["acting_range_choice"]
     # The same choice by hand, seeded as the cells are; the chosen front is that mode's, on the same episodes.
     model = PRMORL.load(path, dataset=embedded_dataset)
     by_hand = model.choose_acting_range("MO-HalfCheetah-v2", acting_range.grid_subset(2, 3), seed=2).as_dict()
     assert {key: choice[key] for key in by_hand} == by_hand and choice["n_beyond"] > 0
-    chosen_mode = "within_data" if choice["within_data"] else "as_trained"
+    chosen_mode = "within_data" if choice["within_data"] else "given_preference"
     assert cell["chosen"]["mean_returns"] == cell[chosen_mode]["mean_returns"]
 
 
@@ -113,3 +114,17 @@ def test_a_cell_of_other_variants_is_kept_and_named(embedded_dataset, tmp_path: 
     acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, [1.0]), store)
     assert "made with other variants ['as_trained', 'within_data']" in capsys.readouterr().out
     assert store.load(NAME) == stored
+
+
+def test_as_trained_keeps_the_models_own_acting_range(embedded_dataset, tmp_path: Path) -> None:
+    # Saved acting within the data's preferences, as a Diffusion model trained at theta 0 is.
+    _stored_model(embedded_dataset, tmp_path, within_data=True)
+    fixed, ranges = core.CellStore(tmp_path / "fixed"), core.CellStore(tmp_path / "ranges")
+    acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, [1.0]), fixed)
+    acting_range.run_cell("halfcheetah-amateur", embedded_dataset, "mse", 0, _args(tmp_path, None), ranges)
+    as_trained, fixed_weight = fixed.load(NAME)["as_trained"], fixed.load(NAME)["w_bc_1"]
+    given, within = ranges.load(NAME)["given_preference"], ranges.load(NAME)["within_data"]
+    assert as_trained["act_within_data_preferences"] and fixed_weight["act_within_data_preferences"]
+    assert within["act_within_data_preferences"] and not given["act_within_data_preferences"]
+    # The grid's ends lie beyond the data's preferences, so the two ranges act apart there; as trained is within.
+    assert as_trained["mean_returns"] == within["mean_returns"] != given["mean_returns"]
