@@ -32,7 +32,8 @@ their gap variants, and the MOSB-style single-preference sets (``mosb-halfcheeta
 A dataset name may carry a preference-gap variant (``halfcheetah-amateur-gapped``, ``...-narrow``;
 :func:`sb3_prmorl.data.preference_gap_variant`): its report adds the EU over the evaluation preferences inside the
 gaps and outside them. ``--preferences N`` and ``--no-adapt`` make a cheaper screening protocol (N evenly spaced
-preferences of the grid; the fixed-w_bc front only); give such cells their own ``--out`` and ``--table``.
+preferences of the grid; the fixed-w_bc front only); give such cells their own ``--out`` (their table then goes
+to ``<out>/table.md``).
 
 Usage::
 
@@ -81,6 +82,8 @@ from sb3_prmorl.metrics import expected_utility_max, hypervolume
 from sb3_prmorl.preferences import evaluation_preferences
 
 DEFAULT_CHECKPOINTS = (2_500, 5_000, 10_000, 20_000)
+DEFAULT_OUT = Path("benchmarks/results/learning_curves")
+DEFAULT_TABLE = Path("benchmarks/results/d4morl_table.md")
 
 
 def load_named_dataset(name: str, args: argparse.Namespace) -> MODataset:
@@ -593,6 +596,14 @@ def coverage_lines(
     return [*lines, ""]
 
 
+def table_path(out: Path, table: Path | None) -> Path:
+    """Where the table goes: the one given, the D4MORL table for the default cells, else beside the cells (so a
+    report of other cells never overwrites the D4MORL table)."""
+    if table is not None:
+        return table
+    return DEFAULT_TABLE if out == DEFAULT_OUT else out / "table.md"
+
+
 def in_behaviour_range(dataset: MODataset) -> Callable[[np.ndarray], np.ndarray]:
     """
     Whether each preference lies within the per-objective range of the data's behaviour preferences: the range of
@@ -778,14 +789,17 @@ def main() -> None:
         help="run the cells as Ray tasks (the sb3-prmorl[ray] extra), each reserving --threads CPUs, on the cluster "
         "whose head is at ADDRESS (host:port, 'auto'; 'local': a Ray started for this run); cells then run whole",
     )
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/learning_curves"))
-    parser.add_argument("--table", type=Path, default=Path("benchmarks/results/d4morl_table.md"), help="the table")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
+    parser.add_argument(
+        "--table", type=Path, help=f"the table (default: {DEFAULT_TABLE} for the default --out, else <out>/table.md)"
+    )
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/learning_curves"), help="model files")
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
     parser.add_argument("--allow-dirty", action="store_true", help="run on a library tree with uncommitted changes")
     parser.add_argument("--report", action="store_true", help="only rebuild the summary, plots and table")
     args = parser.parse_args()
     args.checkpoints = sorted(set(args.checkpoints))
+    args.table = table_path(args.out, args.table)
     if args.report:
         report(args)
         return

@@ -12,7 +12,7 @@ if str(BENCHMARKS) not in sys.path:
     sys.path.insert(0, str(BENCHMARKS))
 
 import numpy as np  # noqa: E402
-from learning_curves import coverage_lines, in_behaviour_range, precision_line  # noqa: E402
+from learning_curves import coverage_lines, in_behaviour_range, precision_line, table_path  # noqa: E402
 
 
 def test_inside_is_the_per_objective_box_of_the_behaviour_preferences_bounds_included() -> None:
@@ -40,3 +40,9 @@ def test_front_against_b_gives_the_hypervolume_each_adds_to_the_other() -> None:
 def test_cells_are_counted_by_the_precision_their_machine_trains_in() -> None:
     cells = [{"machine": {"bf16": True}}, {"machine": {"bf16": False}}, {"machine": {"bf16": False}}, {"machine": {}}]
     assert "bfloat16 1, float32 2, not recorded 1 " in precision_line(cells)
+
+
+def test_a_report_of_other_cells_writes_its_table_beside_them() -> None:
+    assert table_path(Path("benchmarks/results/learning_curves"), None) == Path("benchmarks/results/d4morl_table.md")
+    assert table_path(Path("benchmarks/results/mosb"), None) == Path("benchmarks/results/mosb/table.md")
+    assert table_path(Path("benchmarks/results/mosb"), Path("t.md")) == Path("t.md")
