@@ -42,6 +42,7 @@ from core import (
     CellStore,
     Timer,
     add_thread_option,
+    format_value,
     front_metrics,
     made_on_other_data,
     model_kwargs,
@@ -159,10 +160,6 @@ def compare_report(folders: list[Path]) -> None:
     def values(cells: dict[int, dict[str, Any]], key: str) -> list[float]:
         return [cells[s]["fronts"]["fp32"][key] for s in seeds]
 
-    def spread(xs: list[float], scale: float = 1.0) -> str:
-        mean = statistics.mean(xs) / scale
-        return f"{mean:.4g} ± {statistics.stdev(xs) / scale:.2g}" if len(xs) > 1 else f"{mean:.4g}"
-
     print(f"{first['dataset']}: {first['steps']} steps, seeds {seeds}; B = {behaviour_hv:.4g}; float32, fixed w_bc, "
           f"101 preferences x {first['fronts']['fp32']['episodes']} episodes; mean ± std over seeds, difference "
           f"from {folders[0]} paired by seed\n")  # fmt: skip
@@ -175,8 +172,8 @@ def compare_report(folders: list[Path]) -> None:
         eu_diff = [a - b for a, b in zip(eu, eu_first, strict=True)]
         candidates = {cells[s]["fronts"]["fp32"]["candidates"] for s in seeds}
         commits = {cells[s]["code"]["commit"][:7] for s in seeds}
-        print(f"| {folder.name} | {', '.join(map(str, sorted(candidates)))} | {spread(hv, behaviour_hv)} | "
-              f"{spread(eu)} | {spread(hv_diff, behaviour_hv)} | {spread(eu_diff)} | "
+        print(f"| {folder.name} | {', '.join(map(str, sorted(candidates)))} | {format_value(hv, behaviour_hv, 4)} | "
+              f"{format_value(eu, 1, 4)} | {format_value(hv_diff, behaviour_hv, 4)} | {format_value(eu_diff, 1, 4)} | "
               f"{statistics.median(values(cells, 'seconds')):.0f} | {', '.join(sorted(commits))} |")  # fmt: skip
 
 
@@ -200,8 +197,11 @@ def main() -> None:
         "--compare", nargs="+", type=Path, metavar="DIR", help="--report: pair these folders' float32 fronts by seed"
     )
     args = parser.parse_args()
+    if args.report and args.compare:
+        compare_report(args.compare)
+        return
     if args.report:
-        compare_report(args.compare) if args.compare else report(args)
+        report(args)
         return
     if args.dataset is None:
         parser.error("--dataset is required to run cells")
