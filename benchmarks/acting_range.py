@@ -53,7 +53,7 @@ from core import (
     provenance,
     require_clean_tree,
 )
-from learning_curves import grid_subset, in_behaviour_range
+from learning_curves import behaviour_range, grid_subset, in_behaviour_range
 
 from sb3_prmorl import PRMORL, MODataset, evaluate_pareto_front
 from sb3_prmorl._io import write_text_atomic
@@ -118,7 +118,7 @@ def run_cell(
     if model.policy_class.__name__ == "DiffusionPolicy":
         model.n_action_candidates = args.diffusion_candidates
     preferences = grid_subset(model.n_objectives, args.preferences)
-    inside = in_behaviour_range(dataset)(preferences)
+    inside = in_behaviour_range(behaviour_range(dataset))(preferences)
     cell: dict[str, Any] = {
         "cell": name, "dataset": dataset_name, "method": method, "seed": seed, "model": str(model_path),
         "model_steps": model.num_timesteps, "adapted": model.bc_weights is not None, "data_fingerprint": fingerprint,

@@ -482,11 +482,13 @@ def report(args: argparse.Namespace) -> None:
         # EUM (the online-MORL literature's and morl-baselines' expected utility: any point of the front may serve
         # any preference) beside the paper's EU (the return reached at each preference).
         for metric, index, digits in (("Hv", 0, 3), ("EU", 2, 5), ("EUM", 4, 5), ("Sp", 1, 3)):
+            # Only the paper's hypervolumes are known: the other metrics' tables have no paper column.
+            paper_column = index == 0
             lines += [
                 f"### {metric}",
                 "",
-                "| method | step | value | train s | paper Hv |",
-                "| --- | --- | --- | --- | --- |",
+                "| method | step | value | train s |" + (" paper Hv |" if paper_column else ""),
+                "| --- | --- | --- | --- |" + (" --- |" if paper_column else ""),
             ]
             for variant in (None, "fixed"):
                 for (dataset, method), points in sorted(curves(cells, variant).items()):
@@ -496,9 +498,9 @@ def report(args: argparse.Namespace) -> None:
                     for step, rows in sorted(points.items()):
                         values = [row[index] for row in rows]
                         seconds = np.mean([row[3] for row in rows])
-                        paper = data.paper_hv.get(METHODS[method].base, "-") if index == 0 else "-"
                         value = mean_std(values, data.hv_unit if index == 0 else 1.0, digits)
-                        lines.append(f"| {label} | {step} | {value} | {seconds:.0f} | {paper} |")
+                        paper = f" {data.paper_hv.get(METHODS[method].base, '-')} |" if paper_column else ""
+                        lines.append(f"| {label} | {step} | {value} | {seconds:.0f} |{paper}")
             lines.append("")
         if data.gap_variant:
             lines += utility_split_lines(
@@ -508,12 +510,13 @@ def report(args: argparse.Namespace) -> None:
                 "inside and outside the preference gaps",
             )
         # Preferences beyond the data's own range of behaviour preferences are extrapolation for every method.
-        low, high = (bound(loaded[name].estimated_preferences()[:, 0]) for bound in (np.min, np.max))
+        data_range = behaviour_range(loaded[name])
         lines += utility_split_lines(
             name,
             cells,
-            in_behaviour_range(loaded[name]),
-            f"inside and outside the data's range of behaviour preferences (w_1 in [{low:.2f}, {high:.2f}])",
+            in_behaviour_range(data_range),
+            "inside and outside the data's range of behaviour preferences "
+            f"(w_1 in [{data_range[0][0]:.2f}, {data_range[1][0]:.2f}])",
         )
         reference = data.reference(loaded[name].n_objectives)
         lines += coverage_lines(name, cells, loaded[name].behaviour_front(), behaviour[name], reference)
@@ -604,13 +607,17 @@ def table_path(out: Path, table: Path | None) -> Path:
     return DEFAULT_TABLE if out == DEFAULT_OUT else out / "table.md"
 
 
-def in_behaviour_range(dataset: MODataset) -> Callable[[np.ndarray], np.ndarray]:
+def behaviour_range(dataset: MODataset) -> list[list[float]]:
     """
-    Whether each preference lies within the per-objective range of the data's behaviour preferences: the range of
-    the whole dataset (the same for every method), where a model's own range is that of its filtered data.
+    The per-objective ``[low, high]`` of the data's behaviour preferences: the range of the whole dataset (the same
+    for every method), where a model's own range is that of its filtered data.
     """
     behaviour = dataset.estimated_preferences()
-    data_range = [behaviour.min(axis=0).tolist(), behaviour.max(axis=0).tolist()]
+    return [behaviour.min(axis=0).tolist(), behaviour.max(axis=0).tolist()]
+
+
+def in_behaviour_range(data_range: list[list[float]]) -> Callable[[np.ndarray], np.ndarray]:
+    """Whether each preference lies within ``data_range`` (see :func:`behaviour_range`)."""
     return lambda preferences: ~beyond_data_range(preferences, data_range)
 
 
