@@ -604,7 +604,8 @@ def table_path(out: Path, table: Path | None) -> Path:
     report of other cells never overwrites the D4MORL table)."""
     if table is not None:
         return table
-    return DEFAULT_TABLE if out == DEFAULT_OUT else out / "table.md"
+    # Resolved, so that an absolute or otherwise spelt path to the default cells still names the D4MORL table.
+    return DEFAULT_TABLE if out.resolve() == DEFAULT_OUT.resolve() else out / "table.md"
 
 
 def behaviour_range(dataset: MODataset) -> list[list[float]]:
