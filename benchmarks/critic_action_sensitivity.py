@@ -1,0 +1,126 @@
+"""
+How much the critic's values depend on the action, against how large they are, as a PRMORL model trains.
+
+The actor's Q term is normalised by ``lambda = 1 / mean |w . Q|`` (TD3+BC), so what pulls the actor away from the
+data is the action-dependent part of ``w . Q`` divided by its whole size. This trains one benchmark method on one
+benchmark dataset and, at each checkpoint, on fixed data states: the training lambda (over buffer batches, at the
+training preferences), and per preference and ``w_bc`` the actor's mean ``|a|^2``, its squared distance to the data's
+actions, and the critic's mean vector value (the ensemble's mean) of four actions: the data's, the actor's, zero and
+the data's signs (the corners of the action box). On single-preference data with an action-cost objective (MOSB's
+energy, ``5 - |a|^2``) the immediate energy of zero and corner actions differs by ``action_dim``, which bounds
+from below what the critic should see between them.
+
+Usage::
+
+    python benchmarks/critic_action_sensitivity.py --dataset mosb-halfcheetah-medium --method mse-eta0.1 --seed 0 \\
+        --checkpoints 2500 5000 10000 --out benchmarks/results/critic_action_sensitivity
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from core import DATASETS, METHODS, Timer, add_thread_option, model_kwargs, provenance, require_clean_tree, utc_now
+
+from sb3_prmorl._io import write_text_atomic
+
+PREFERENCES = ((0.0, 1.0), (0.5, 0.5), (1.0, 0.0))
+
+
+@th.no_grad()
+def probe(model: Any, observations: np.ndarray, actions: np.ndarray, bc_weights: list[float]) -> list[dict]:
+    """The actor's actions and the critic's values of four actions, per preference and ``w_bc``."""
+    policy = model.policy
+    states = policy.normalize_observation(th.as_tensor(observations, dtype=th.float32))
+    data_actions = th.as_tensor(actions, dtype=th.float32)
+    rows = []
+    for preference in PREFERENCES:
+        preferences = th.tensor(preference, dtype=th.float32).expand(len(states), -1)
+        for bc_weight in bc_weights:
+            conditions = model._conditions(states, preferences, th.full((len(states), 1), bc_weight))
+            actor_actions = policy.act(conditions, preferences)
+            probes = {
+                "data": data_actions,
+                "actor": actor_actions,
+                "zero": th.zeros_like(data_actions),
+                "corners": data_actions.sign(),
+            }
+            values = {
+                name: policy.critic(policy.critic_input(conditions, a)).float().mean(dim=(0, 1)).tolist()
+                for name, a in probes.items()
+            }
+            rows.append(
+                {
+                    "preference": list(preference),
+                    "bc_weight": bc_weight,
+                    "actor_sq_norm": float((actor_actions**2).sum(dim=1).mean()),
+                    "actor_sq_distance_to_data": float(((actor_actions - data_actions) ** 2).sum(dim=1).mean()),
+                    "q": values,
+                }
+            )
+    return rows
+
+
+@th.no_grad()
+def training_lambda(model: Any, n_batches: int = 8) -> float:
+    """The mean ``lambda = 1 / mean |w . Q(s, pi)|`` over buffer batches, as the actor update computes it."""
+    scales = []
+    for _ in range(n_batches):
+        batch = model.replay_buffer.sample(model.batch_size)
+        conditions = model._conditions(batch.observations, batch.preferences, batch.bc_weights)
+        actions = model.actor.sample(conditions)
+        q = model.critic(model.policy.critic_input(conditions, actions), members=slice(0, 1))[0].float()
+        scales.append(1.0 / float((q * batch.preferences).sum(dim=1).abs().mean()))
+    return float(np.mean(scales))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--dataset", required=True, choices=sorted(DATASETS))
+    parser.add_argument("--method", required=True, choices=sorted(METHODS))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--checkpoints", type=int, nargs="+", default=[2500, 5000, 10000])
+    parser.add_argument("--bc-weights", type=float, nargs="+", default=[0.2, 0.5, 1.0])
+    parser.add_argument("--states", type=int, default=2048, help="data states probed (fixed by --seed)")
+    parser.add_argument("--diffusion-candidates", type=int, default=10, help="actions the Diffusion policy samples")
+    parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
+    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/critic_action_sensitivity"))
+    parser.add_argument("--allow-dirty", action="store_true", help="run from a tree with uncommitted sb3_prmorl/")
+    add_thread_option(parser)
+    args = parser.parse_args()
+    require_clean_tree(args.allow_dirty)
+    th.set_num_threads(args.threads)
+
+    data, method = DATASETS[args.dataset], METHODS[args.method]
+    dataset = data.load(args.cache_data)
+    kwargs = model_kwargs(args.method, data, args.diffusion_candidates)
+    model = method.model_class(method.policy, dataset=dataset, seed=args.seed, device="cpu", **kwargs)
+    index = np.random.default_rng(args.seed).choice(dataset.n_transitions, args.states, replace=False)
+    result: dict[str, Any] = {
+        "dataset": args.dataset, "method": args.method, "seed": args.seed, "model_kwargs": kwargs,
+        "data_fingerprint": dataset.fingerprint(), **provenance(), "checkpoints": [],
+    }  # fmt: skip
+    path = args.out / f"{args.dataset}_{args.method}_s{args.seed}.json"
+    timer = Timer()
+    for step in sorted(args.checkpoints):
+        with timer:
+            model.learn(step - model.num_timesteps, reset_num_timesteps=False)
+        rows = probe(model, dataset.observations[index], dataset.actions[index], args.bc_weights)
+        checkpoint = {"step": step, "train_seconds": timer.seconds, "lambda": training_lambda(model), "rows": rows}
+        result["checkpoints"].append({**checkpoint, "finished_utc": utc_now()})
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_text_atomic(path, json.dumps(result, indent=1))
+        print(f"step {step}: lambda {checkpoint['lambda']:.4g}")
+        for row in rows:
+            q = "  ".join(f"{name} {np.round(value, 1).tolist()}" for name, value in row["q"].items())
+            print(f"  w {row['preference']} w_bc {row['bc_weight']}: |a|^2 {row['actor_sq_norm']:.2f}  {q}")
+    print(path)
+
+
+if __name__ == "__main__":
+    main()
