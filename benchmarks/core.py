@@ -276,6 +276,10 @@ METHODS: dict[str, Method] = {
     "mse-eta1": _prmorl("PRMORL MSE, eta 1", "MSEPolicy", "mse", bc_scale=1.0),
     # eta 1 keeps the actor within 0.034 (mean squared action distance) of the data at every w_bc: a middle way.
     "mse-eta0.1": _prmorl("PRMORL MSE, eta 0.1", "MSEPolicy", "mse", bc_scale=0.1),
+    # MOSB HalfCheetah medium, eta 0.1: lambda = 1 / mean |w . Q| halves from 5k to 10k as the critic's values grow
+    # while their action-dependent part does not (benchmarks/critic_action_sensitivity.py), and the front shrinks;
+    # eta 0.05 gives the 10k critic the 5k balance of Q term and imitation.
+    "mse-eta0.05": _prmorl("PRMORL MSE, eta 0.05", "MSEPolicy", "mse", bc_scale=0.05),
     # MOSB Hopper: eta 0.5 and 0.1 stayed below BC(P), the lower the further, so the probe goes the other way.
     "mse-eta2": _prmorl("PRMORL MSE, eta 2", "MSEPolicy", "mse", bc_scale=2.0),
     # Preference gaps: theta 0 trains only at the data's preferences; 0.005 reaches about +-0.07 in w_1 around each
