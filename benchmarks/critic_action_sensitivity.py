@@ -14,6 +14,7 @@ Usage::
 
     python benchmarks/critic_action_sensitivity.py --dataset mosb-halfcheetah-medium --method mse-eta0.1 --seed 0 \\
         --checkpoints 2500 5000 10000 --out benchmarks/results/critic_action_sensitivity
+    python benchmarks/critic_action_sensitivity.py --report  # README.md there: mean +- std over seeds
 """
 
 from __future__ import annotations
@@ -25,7 +26,17 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import DATASETS, METHODS, Timer, add_thread_option, model_kwargs, provenance, require_clean_tree, utc_now
+from core import (
+    DATASETS,
+    METHODS,
+    Timer,
+    add_thread_option,
+    format_value,
+    model_kwargs,
+    provenance,
+    require_clean_tree,
+    utc_now,
+)
 
 from sb3_prmorl._io import write_text_atomic
 
@@ -79,10 +90,42 @@ def training_lambda(model: Any, n_batches: int = 8) -> float:
     return float(np.mean(scales))
 
 
+def report(out: Path) -> str:
+    """Per dataset, method, step, preference and ``w_bc``: mean +- std over the seeds' runs in ``out``."""
+    groups: dict[tuple, list[tuple[dict, dict]]] = {}
+    for path in sorted(out.glob("*.json")):
+        run = json.loads(path.read_text())
+        for checkpoint in run["checkpoints"]:
+            for row in checkpoint["rows"]:
+                key = (run["dataset"], run["method"], checkpoint["step"], tuple(row["preference"]), row["bc_weight"])
+                groups.setdefault(key, []).append((checkpoint, row))
+    lines = [
+        "# Critic action sensitivity",
+        "",
+        "Made by `python benchmarks/critic_action_sensitivity.py --report` from the runs here (one JSON per run).",
+        "Mean ± std over seeds (n). lambda: the actor update's 1 / mean |w . Q| at the training preferences;",
+        "Q zero - corners: the critic's value of zero actions minus that of the data's signs, per objective;",
+        "|a|^2: the actor's mean squared action.",
+        "",
+        "| dataset | method | step | w | w_bc | n | lambda | Q zero - corners | actor \\|a\\|^2 |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for (dataset, method, step, preference, bc_weight), items in sorted(groups.items()):
+        lambdas = [checkpoint["lambda"] for checkpoint, _ in items]
+        gaps = np.array([np.subtract(row["q"]["zero"], row["q"]["corners"]) for _, row in items])
+        gap = ", ".join(format_value(gaps[:, k].tolist(), digits=2) for k in range(gaps.shape[1]))
+        norms = [row["actor_sq_norm"] for _, row in items]
+        lines.append(
+            f"| {dataset} | {method} | {step} | {list(preference)} | {bc_weight} | {len(items)} | "
+            f"{format_value(lambdas, digits=3)} | [{gap}] | {format_value(norms, digits=3)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument("--dataset", required=True, choices=sorted(DATASETS))
-    parser.add_argument("--method", required=True, choices=sorted(METHODS))
+    parser.add_argument("--dataset", choices=sorted(DATASETS))
+    parser.add_argument("--method", choices=sorted(METHODS))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--checkpoints", type=int, nargs="+", default=[2500, 5000, 10000])
     parser.add_argument("--bc-weights", type=float, nargs="+", default=[0.2, 0.5, 1.0])
@@ -91,8 +134,15 @@ def main() -> None:
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/critic_action_sensitivity"))
     parser.add_argument("--allow-dirty", action="store_true", help="run from a tree with uncommitted sb3_prmorl/")
+    parser.add_argument("--report", action="store_true", help="write <out>/README.md from the runs there")
     add_thread_option(parser)
     args = parser.parse_args()
+    if args.report:
+        write_text_atomic(args.out / "README.md", report(args.out))
+        print(args.out / "README.md")
+        return
+    if args.dataset is None or args.method is None:
+        parser.error("--dataset and --method are required unless --report")
     require_clean_tree(args.allow_dirty)
     th.set_num_threads(args.threads)
 
