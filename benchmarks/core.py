@@ -278,7 +278,8 @@ METHODS: dict[str, Method] = {
     "mse-eta0.1": _prmorl("PRMORL MSE, eta 0.1", "MSEPolicy", "mse", bc_scale=0.1),
     # MOSB HalfCheetah medium, eta 0.1: lambda = 1 / mean |w . Q| halves from 5k to 10k as the critic's values grow
     # while their action-dependent part does not (benchmarks/critic_action_sensitivity.py), and the front shrinks;
-    # eta 0.05 gives the 10k critic the 5k balance of Q term and imitation.
+    # eta 0.05 gives the 10k critic the 5k balance of Q term and imitation. Measured (3 seeds): it does not hold the
+    # 5k front either (1.87 at 5k, 1.73e7 at 10k, against eta 0.1's 1.90 and 1.70).
     "mse-eta0.05": _prmorl("PRMORL MSE, eta 0.05", "MSEPolicy", "mse", bc_scale=0.05),
     # MOSB Hopper: eta 0.5 and 0.1 stayed below BC(P), the lower the further, so the probe goes the other way.
     "mse-eta2": _prmorl("PRMORL MSE, eta 2", "MSEPolicy", "mse", bc_scale=2.0),

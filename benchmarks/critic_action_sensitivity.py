@@ -79,14 +79,12 @@ def probe(model: Any, observations: np.ndarray, actions: np.ndarray, bc_weights:
 
 @th.no_grad()
 def training_lambda(model: Any, n_batches: int = 8) -> float:
-    """The mean ``lambda = 1 / mean |w . Q(s, pi)|`` over buffer batches, as the actor update computes it."""
+    """The mean of the actor update's own ``lambda = 1 / mean |w . Q(s, pi)|`` over buffer batches."""
     scales = []
     for _ in range(n_batches):
         batch = model.replay_buffer.sample(model.batch_size)
         conditions = model._conditions(batch.observations, batch.preferences, batch.bc_weights)
-        actions = model.actor.sample(conditions)
-        q = model.critic(model.policy.critic_input(conditions, actions), members=slice(0, 1))[0].float()
-        scales.append(1.0 / float((q * batch.preferences).sum(dim=1).abs().mean()))
+        scales.append(float(model._actor_loss(batch, conditions)[2]))
     return float(np.mean(scales))
 
 
