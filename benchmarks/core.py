@@ -286,6 +286,11 @@ METHODS: dict[str, Method] = {
     # Preference gaps: theta 0 trains only at the data's preferences; 0.005 reaches about +-0.07 in w_1 around each
     # (1 - cos <= 0.01), across the gapped bands, so that the actor is trained, not only interpolated, inside them.
     "mse-theta0.005": _prmorl("PRMORL MSE, theta 0.005", "MSEPolicy", "mse", theta=0.005),
+    # Narrow data (one central band of w_1): with theta 0 the networks never see a preference beyond the band, so
+    # the extreme preferences are served by extrapolating the preference input. theta 1 trains every transition at
+    # every preference, as on single-preference data, with an eta small enough for the Q term to leave the data.
+    "mse-theta1-eta1": _prmorl("PRMORL MSE, theta 1, eta 1", "MSEPolicy", "mse", theta=1.0, bc_scale=1.0),
+    "mse-theta1-eta0.1": _prmorl("PRMORL MSE, theta 1, eta 0.1", "MSEPolicy", "mse", theta=1.0, bc_scale=0.1),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
     "cvae-paper": Method("PRMORL CVAE, paper settings", PRMORL, "CVAEPolicy", "cvae", paper=True),
     # MSE gained on held-out data from an actor update at every critic step; CVAE keeps the paper's 2 until measured.
