@@ -49,7 +49,7 @@ from __future__ import annotations
 import argparse
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +59,7 @@ from core import (
     DATASETS,
     METHODS,
     CellStore,
+    Method,
     Timer,
     add_thread_option,
     code_version,
@@ -413,6 +414,23 @@ def main_variant(cell: dict[str, Any]) -> str:
     return next(variant for variant in ("adapted", "front", "fixed") if variant in last)
 
 
+def report_methods(cells: list[dict[str, Any]]) -> dict[str, Method]:
+    """
+    Each cell's method: the registry's entry, or for a method this registry lacks (a variant that a newer checkout
+    added, or one since removed) its base method relabelled with the cell's own label and arguments, so that a
+    report never depends on which checkout's registry reads the cells.
+    """
+    methods: dict[str, Method] = {}
+    for cell in cells:
+        name = cell["method"]
+        if name in METHODS:
+            methods[name] = METHODS[name]
+        elif name not in methods:
+            base = METHODS[name.split("-")[0]]
+            methods[name] = replace(base, label=cell["label"], kwargs=cell.get("model_kwargs", {}))
+    return methods
+
+
 def front_eum(front: dict[str, Any], point: dict[str, Any]) -> float:
     """A front of checkpoint ``point``: its EUM as recorded, or for cells older than that record, from its returns."""
     if "expected_utility_max" in front:
@@ -444,6 +462,7 @@ def report(args: argparse.Namespace) -> None:
     """Write the summary markdown, the plots and ``d4morl_table.md`` from the cells."""
     cells = CellStore(args.out / "cells").cells()
     datasets = sorted({cell["dataset"] for cell in cells})
+    methods = report_methods(cells)
     loaded = {name: load_named_dataset(name, args) for name in datasets}
     behaviour = {
         name: behaviour_row(data, DATASETS[name].reference(data.n_objectives))[1] for name, data in loaded.items()
@@ -492,14 +511,14 @@ def report(args: argparse.Namespace) -> None:
             ]
             for variant in (None, "fixed"):
                 for (dataset, method), points in sorted(curves(cells, variant).items()):
-                    if dataset != name or (variant == "fixed" and not METHODS[method].is_prmorl):
+                    if dataset != name or (variant == "fixed" and not methods[method].is_prmorl):
                         continue
-                    label = METHODS[method].label + (" (w_bc fixed 0.5)" if variant else "")
+                    label = methods[method].label + (" (w_bc fixed 0.5)" if variant else "")
                     for step, rows in sorted(points.items()):
                         values = [row[index] for row in rows]
                         seconds = np.mean([row[3] for row in rows])
                         value = mean_std(values, data.hv_unit if index == 0 else 1.0, digits)
-                        paper = f" {data.paper_hv.get(METHODS[method].base, '-')} |" if paper_column else ""
+                        paper = f" {data.paper_hv.get(methods[method].base, '-')} |" if paper_column else ""
                         lines.append(f"| {label} | {step} | {value} | {seconds:.0f} |{paper}")
             lines.append("")
         if data.gap_variant:
@@ -533,6 +552,7 @@ def utility_split_lines(
     EU (mean of ``w . R(w)``) over the evaluation preferences that ``inside`` marks and over the others, per method
     at its last checkpoint, mean ± std over seeds.
     """
+    methods = report_methods(cells)
     rows: dict[str, dict[str, list[float]]] = {}
     for cell in cells:
         if cell["dataset"] != name:
@@ -541,7 +561,7 @@ def utility_split_lines(
         returns = np.asarray(point[variant]["mean_returns"])
         preferences = checkpoint_preferences(point, returns.shape[1])
         utility, mask = (preferences * returns).sum(axis=1), inside(preferences)
-        label = f"{METHODS[cell['method']].label} ({variant}, step {point['step']})"
+        label = f"{methods[cell['method']].label} ({variant}, step {point['step']})"
         for where, part in (("inside", mask), ("outside", ~mask)):
             seeds = rows.setdefault(label, {}).setdefault(where, [])
             if part.any():  # a screening grid may have no preference on one side
@@ -574,6 +594,7 @@ def coverage_lines(
     :param data_front: B's points
     :param behaviour_hv: B's Hv against ``reference``, as the report's B row gives it
     """
+    methods = report_methods(cells)
     unit = DATASETS[name].hv_unit
     rows: dict[str, tuple[list[float], list[float]]] = {}
     for cell in cells:
@@ -583,7 +604,7 @@ def coverage_lines(
         front = np.asarray(point[variant]["mean_returns"])
         union = hypervolume(np.vstack((front, data_front)), reference)
         beyond, uncovered = rows.setdefault(
-            f"{METHODS[cell['method']].label} ({variant}, step {point['step']})", ([], [])
+            f"{methods[cell['method']].label} ({variant}, step {point['step']})", ([], [])
         )
         beyond.append(union - behaviour_hv)
         uncovered.append(union - hypervolume(front, reference))
@@ -624,13 +645,16 @@ def in_behaviour_range(data_range: list[list[float]]) -> Callable[[np.ndarray], 
 
 def column_label(method: str, cells: list[dict[str, Any]]) -> str:
     """A method's label, marked where its cells have only the fixed-w_bc front."""
+    methods = report_methods(cells)
     fixed_only = all(main_variant(c) == "fixed" for c in cells if c["method"] == method)
-    return METHODS[method].label + (" (fixed w_bc 0.5)" if fixed_only else "")
+    return methods[method].label + (" (fixed w_bc 0.5)" if fixed_only else "")
 
 
 def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argparse.Namespace) -> None:
     """The paper's Table 1 (or 2) layout, each (dataset, method) at the largest step that all its seeds reached."""
-    methods = [m for m in METHODS if any(c["method"] == m for c in cells)]
+    methods = report_methods(cells)
+    # Registry order first, then methods that only the cells know.
+    columns = [m for m in METHODS if m in methods] + sorted(m for m in methods if m not in METHODS)
     mosb = all(DATASETS[name].is_mosb for name in behaviour)
     data = (
         "single-preference SAC data (`benchmarks/make_mosb_datasets.py`); the paper's values are its Table 2 (1e6 "
@@ -646,14 +670,14 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
         f"seeds (n), then the paper's value. Our data: {data}. PRMORL with adapted w_bc, except where the column "
         "says fixed (cells evaluated at the fixed w_bc 0.5 only).",
         "",
-        "| dataset | B ours / paper | " + " | ".join(column_label(m, cells) for m in methods) + " |",
-        "| --- " * (len(methods) + 2) + "|",
+        "| dataset | B ours / paper | " + " | ".join(column_label(m, cells) for m in columns) + " |",
+        "| --- " * (len(columns) + 2) + "|",
     ]
     table = curves(cells)
     for name in sorted(behaviour):
         unit, paper = DATASETS[name].hv_unit, DATASETS[name].paper_hv
         row = [f"{behaviour[name] / unit:.3g} / {paper.get('B', '-')}"]
-        for method in methods:
+        for method in columns:
             points = table.get((name, method), {})
             seeds = max((len(rows) for rows in points.values()), default=0)
             full = [step for step, rows in points.items() if len(rows) == seeds]
@@ -662,7 +686,7 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
                 continue
             step = max(full)
             row.append(
-                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {paper.get(METHODS[method].base, '-')}"
+                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {paper.get(methods[method].base, '-')}"
             )
         lines.append(f"| {name} | " + " | ".join(row) + " |")
     write_text_atomic(args.table, "\n".join(lines) + "\n")
@@ -678,6 +702,7 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
     except ImportError:
         print("no plots: matplotlib is not installed (pip install 'sb3-prmorl[plot]')")
         return
+    methods = report_methods(cells)
     table = curves(cells)
     for name in behaviour:
         unit = DATASETS[name].hv_unit
@@ -691,7 +716,7 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
             seconds = [np.mean([r[3] for r in points[s]]) for s in steps]
             for axis, x in zip(axes, (steps, seconds), strict=True):
                 seeds = f"n={len(hv[0])}" + ("" if len(hv[0]) == len(hv[-1]) else f", {len(hv[-1])} at {steps[-1]}")
-                (line,) = axis.plot(x, mean, marker="o", label=f"{METHODS[method].label} ({seeds})")
+                (line,) = axis.plot(x, mean, marker="o", label=f"{methods[method].label} ({seeds})")
                 axis.fill_between(x, mean - std, mean + std, color=line.get_color(), alpha=0.2)
         for axis, xlabel in zip(axes, ("gradient steps", "training wall-clock (s)"), strict=True):
             axis.axhline(behaviour[name] / unit, color="k", linestyle="--", label="B (ours)")
@@ -724,6 +749,7 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
         return
     from sb3_prmorl.plotting import plot_pareto_front
 
+    methods = report_methods(cells)
     (args.out / "plots").mkdir(parents=True, exist_ok=True)
     for name, dataset in datasets.items():
         chosen: dict[str, dict[str, Any]] = {}
@@ -739,7 +765,7 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
                     checkpoint_preferences(point, 3),
                     dataset.trajectory_returns(),
                     path=args.out / "plots" / f"{name}_{method}_front.png",
-                    title=f"{name}: {METHODS[method].label} (seed {cell['seed']}, step {point['step']})",
+                    title=f"{name}: {methods[method].label} (seed {cell['seed']}, step {point['step']})",
                 )
                 plt.close(figure)
             continue
@@ -750,7 +776,7 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
         for method, cell in chosen.items():
             point = cell["checkpoints"][-1]
             returns = np.asarray(point[main_variant(cell)]["mean_returns"])
-            label = f"{METHODS[method].label} (seed {cell['seed']}, step {point['step']})"
+            label = f"{methods[method].label} (seed {cell['seed']}, step {point['step']})"
             axis.plot(*returns.T, marker="o", markersize=2.5, linewidth=0.8, label=label)
         axis.set_xlabel("objective 1")
         axis.set_ylabel("objective 2")

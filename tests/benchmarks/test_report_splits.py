@@ -12,7 +12,14 @@ if str(BENCHMARKS) not in sys.path:
     sys.path.insert(0, str(BENCHMARKS))
 
 import numpy as np  # noqa: E402
-from learning_curves import behaviour_range, coverage_lines, in_behaviour_range, precision_line, table_path  # noqa: E402
+from learning_curves import (  # noqa: E402
+    behaviour_range,
+    coverage_lines,
+    in_behaviour_range,
+    precision_line,
+    report_methods,
+    table_path,
+)
 
 
 def test_inside_is_the_per_objective_box_of_the_behaviour_preferences_bounds_included() -> None:
@@ -49,3 +56,16 @@ def test_a_report_of_other_cells_writes_its_table_beside_them() -> None:
     )
     assert table_path(Path("benchmarks/results/mosb"), None) == Path("benchmarks/results/mosb/table.md")
     assert table_path(Path("benchmarks/results/mosb"), Path("t.md")) == Path("t.md")
+
+
+def test_a_method_the_registry_lacks_is_labelled_from_its_cell() -> None:
+    # A cell written by a newer checkout, whose registry added "mse-eta7": its base method, the cell's own label.
+    newer = {**_cell(0, [[1000.0, 2000.0]]), "method": "mse-eta7", "label": "PRMORL MSE, eta 7",
+             "model_kwargs": {"bc_scale": 7.0}}  # fmt: skip
+    methods = report_methods([newer, _cell(1, [[1.0, 2.0]])])
+    assert methods["mse-eta7"].label == "PRMORL MSE, eta 7"
+    assert methods["mse-eta7"].is_prmorl and methods["mse-eta7"].base == "mse"
+    assert methods["mse-eta7"].kwargs == {"bc_scale": 7.0}
+    assert methods["mse"].label == "PRMORL MSE"
+    lines = coverage_lines("halfcheetah-amateur", [newer], np.array([[2000.0, 1000.0]]), 2e6, np.zeros(2))
+    assert lines[4].startswith("| PRMORL MSE, eta 7 (adapted, step 10) |")
