@@ -289,6 +289,8 @@ METHODS: dict[str, Method] = {
     # Narrow data (one central band of w_1): with theta 0 the networks never see a preference beyond the band, so
     # the extreme preferences are served by extrapolating the preference input. theta 1 trains every transition at
     # every preference, as on single-preference data, with an eta small enough for the Q term to leave the data.
+    # Measured (3 seeds, 10k): eta 1 serves every preference better than BC(P) (EU 2,068 against 2,046) but does not
+    # extrapolate the speed, and its front narrows (Hv 4.44 against 4.59e6); eta 0.1 falls over at low w_bc.
     "mse-theta1-eta1": _prmorl("PRMORL MSE, theta 1, eta 1", "MSEPolicy", "mse", theta=1.0, bc_scale=1.0),
     "mse-theta1-eta0.1": _prmorl("PRMORL MSE, theta 1, eta 0.1", "MSEPolicy", "mse", theta=1.0, bc_scale=0.1),
     "cvae": _prmorl("PRMORL CVAE", "CVAEPolicy", "cvae"),
