@@ -643,9 +643,9 @@ def in_behaviour_range(data_range: list[list[float]]) -> Callable[[np.ndarray], 
     return lambda preferences: ~beyond_data_range(preferences, data_range)
 
 
-def column_label(method: str, cells: list[dict[str, Any]]) -> str:
-    """A method's label, marked where its cells have only the fixed-w_bc front."""
-    methods = report_methods(cells)
+def column_label(method: str, cells: list[dict[str, Any]], methods: dict[str, Method]) -> str:
+    """A method's label (``methods``: :func:`report_methods` of ``cells``), marked where its cells have only the
+    fixed-w_bc front."""
     fixed_only = all(main_variant(c) == "fixed" for c in cells if c["method"] == method)
     return methods[method].label + (" (fixed w_bc 0.5)" if fixed_only else "")
 
@@ -670,7 +670,7 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
         f"seeds (n), then the paper's value. Our data: {data}. PRMORL with adapted w_bc, except where the column "
         "says fixed (cells evaluated at the fixed w_bc 0.5 only).",
         "",
-        "| dataset | B ours / paper | " + " | ".join(column_label(m, cells) for m in columns) + " |",
+        "| dataset | B ours / paper | " + " | ".join(column_label(m, cells, methods) for m in columns) + " |",
         "| --- " * (len(columns) + 2) + "|",
     ]
     table = curves(cells)
