@@ -11,14 +11,16 @@ after each seed, and a rerun with the same settings skips the seeds already ther
 Models take the library's defaults and its default precision
 (bfloat16 where the CPU runs it fast; ``--fp32`` or ``--bf16`` to choose). The Diffusion policy's
 adaptation runs 6 times the episodes of an evaluation (3 iterations x 10 trajectories against 5 episodes), so
-``--adapt-candidates`` can adapt with fewer sampled actions than the front is evaluated with.
+``--adapt-candidates`` can adapt with fewer sampled actions than the front is evaluated with, and
+``--adapt-preferences N`` adapts at an N-point grid only (the adapted table interpolates ``w_bc`` between them,
+:class:`~sb3_prmorl.bc_weights.BCWeightTable`), about 101 / N times cheaper.
 
 Usage::
 
     python benchmarks/time_to_b.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --policy MSEPolicy --threads 2 --seeds 0 1 2
     python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --adapt-candidates 5 \\
-        --out benchmarks/results/time_to_b_diffusion.json
+        --adapt-preferences 21 --out benchmarks/results/time_to_b_diffusion.json
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.precision import bf16_is_fast
+from sb3_prmorl.preferences import evaluation_preferences
 
 POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
 
@@ -47,6 +50,7 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
     with total:
         kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
         model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
+    adapt_grid = None if args.adapt_preferences is None else evaluation_preferences(2, args.adapt_preferences - 1)
     tried = []
     while model.num_timesteps < args.max_steps:
         training, adapting, evaluating = Timer(), Timer(), Timer()
@@ -56,7 +60,7 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
             with adapting:
                 if args.adapt_candidates is not None:
                     model.n_action_candidates = args.adapt_candidates
-                model.adapt_weight(seed=seed + 1, replace=True)
+                model.adapt_weight(preference=adapt_grid, seed=seed + 1, replace=True)
                 if args.adapt_candidates is not None:
                     model.n_action_candidates = args.candidates
             with evaluating:
@@ -90,12 +94,21 @@ def main() -> None:
         type=int,
         help="Diffusion: sampled actions per state while adapting (default: --candidates)",
     )
+    parser.add_argument(
+        "--adapt-preferences",
+        type=int,
+        help="adapt w_bc at this many evenly spaced preferences (2 objectives), interpolated between (default: 101)",
+    )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/time_to_b.json"))
     args = parser.parse_args()
     if args.adapt_candidates is not None and args.policy != "DiffusionPolicy":
         parser.error("--adapt-candidates applies to DiffusionPolicy only")
+    if args.adapt_preferences is not None and args.adapt_preferences < 2:
+        parser.error(f"--adapt-preferences needs at least 2 preferences, got {args.adapt_preferences}")
     th.set_num_threads(args.threads)
     dataset = load_dataset(args.dataset)
+    if args.adapt_preferences is not None and dataset.n_objectives != 2:
+        parser.error(f"--adapt-preferences is for 2 objectives, {args.dataset} has {dataset.n_objectives}")
     behaviour_hv = behaviour_row(dataset, np.zeros(dataset.n_objectives))[1]
     print(f"B = {behaviour_hv:.4g}", flush=True)
     settings = {
@@ -105,6 +118,7 @@ def main() -> None:
         "bf16": bf16_is_fast("cpu") if args.bf16 is None else args.bf16,
         "candidates": args.candidates if args.policy == "DiffusionPolicy" else None,
         "adapt_candidates": args.adapt_candidates,
+        **({} if args.adapt_preferences is None else {"adapt_preferences": args.adapt_preferences}),
     }  # fmt: skip
     # Resumable: a file made with the same settings (the same data among them) keeps its finished seeds; each seed
     # is written when done.
