@@ -1,0 +1,38 @@
+"""time_to_b.py adapts w_bc at the grid ``--adapt-preferences`` asks for, and at the evaluation grid without it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
+if str(BENCHMARKS) not in sys.path:
+    sys.path.insert(0, str(BENCHMARKS))
+
+import time_to_b  # noqa: E402
+
+from sb3_prmorl import PRMORL  # noqa: E402
+
+
+@pytest.mark.parametrize("n_preferences", [None, 5])
+def test_adaptation_runs_at_the_requested_grid(embedded_dataset, monkeypatch, n_preferences) -> None:
+    asked = []
+    monkeypatch.setattr(PRMORL, "adapt_weight", lambda self, preference=None, **kwargs: asked.append(preference))
+    # A front above any B stops the run at its first check.
+    monkeypatch.setattr(time_to_b, "evaluate_pareto_front", lambda model, seed: SimpleNamespace(hypervolume=np.inf))
+    args = argparse.Namespace(
+        policy="MSEPolicy", bf16=False, candidates=50, adapt_candidates=None, every=4, max_steps=8,
+        adapt_preferences=n_preferences,
+    )  # fmt: skip
+    run = time_to_b.time_to_b(embedded_dataset, 0, 1.0, args)
+    assert [c["step"] for c in run["checkpoints"]] == [4]
+    if n_preferences is None:
+        assert asked == [None]  # adapt_weight's own default: the 101-point evaluation grid
+    else:
+        w_0 = np.linspace(0.0, 1.0, 5)
+        np.testing.assert_allclose(asked[0], np.stack((w_0, 1.0 - w_0), axis=1))
