@@ -14,6 +14,7 @@ shares the launches, not the arithmetic.
     python benchmarks/speed.py --sizes halfcheetah --policies MSEPolicy --repeats 3 --steps 100
     python benchmarks/speed.py --sizes halfcheetah --profile --output benchmarks/results/speed_profile.json
     python benchmarks/speed.py --sizes halfcheetah --policies MOCQL --bf16 --steps 20 --output /tmp/mocql.json
+    python benchmarks/speed.py --sizes halfcheetah --compile --output /tmp/speed_compiled.json
 """
 
 from __future__ import annotations
@@ -68,28 +69,43 @@ def matmul_rate(m: int = 256, k: int = 400, n: int = 400, seconds: float = 1.0) 
     return 2 * m * k * n * count / (time.perf_counter() - start) / 1e9
 
 
-def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool) -> PRMORL | MOCQL:
-    """A PRMORL model with ``policy``, or the MO-CQL baseline for ``"MOCQL"``."""
+def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool, compile_update: bool) -> PRMORL | MOCQL:
+    """A PRMORL model with ``policy`` (its update compiled with ``compile_update``), or the MO-CQL baseline."""
     kwargs = {"dataset": dataset, "batch_size": batch_size, "seed": 0, "device": "cpu", "use_bf16": bf16}
-    return MOCQL(**kwargs) if policy == "MOCQL" else PRMORL(policy, **kwargs)
+    if policy == "MOCQL":
+        if compile_update:
+            raise SystemExit("--compile applies to the PRMORL policies, not to MOCQL")
+        return MOCQL(**kwargs)
+    return PRMORL(policy, compile_update=compile_update, **kwargs)
 
 
 def step_flops(model: PRMORL | MOCQL, n_steps: int = 2) -> float:
-    """FLOPs of one gradient step, averaged over ``n_steps`` (a multiple of policy_delay covers the actor step)."""
+    """
+    FLOPs of one gradient step, averaged over ``n_steps`` (a multiple of policy_delay covers the actor step).
+    Counted on the uncompiled update: compiling changes how the arithmetic runs, not how much of it there is.
+    """
+    compiled = getattr(model, "compile_update", False)
+    model.compile_update = False
     with FlopCounterMode(display=False) as counter:
         model.train(gradient_steps=n_steps, batch_size=model.batch_size)
+    model.compile_update = compiled
     return counter.get_total_flops() / n_steps
 
 
-def steps_per_second(model: PRMORL | MOCQL, n_steps: int, repeats: int) -> list[float]:
-    """Measured gradient steps per second of ``model.train``, one value per repeat."""
-    model.train(gradient_steps=20, batch_size=model.batch_size)  # warm-up
+def steps_per_second(model: PRMORL | MOCQL, n_steps: int, repeats: int) -> tuple[list[float], float]:
+    """
+    Measured gradient steps per second of ``model.train``, one value per repeat, after a 20-step warm-up.
+
+    :return: the rates and the warm-up's seconds (with ``compile_update``, mostly compilation)
+    """
+    with Timer() as warm_up:
+        model.train(gradient_steps=20, batch_size=model.batch_size)
     rates = []
     for _ in range(repeats):
         with Timer() as timer:
             model.train(gradient_steps=n_steps, batch_size=model.batch_size)
         rates.append(n_steps / timer.seconds)
-    return rates
+    return rates, warm_up.seconds
 
 
 MATMUL_OPS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
@@ -123,6 +139,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--bf16", action="store_true", help="train under bfloat16 autocast (use_bf16=True)")
+    parser.add_argument("--compile", action="store_true", help="compile the update (compile_update=True)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's, 2 here)")
     parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed.json")
@@ -137,9 +154,9 @@ def main() -> None:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
         for policy in args.policies:
-            model = build_model(policy, dataset, args.batch_size, args.bf16)
+            model = build_model(policy, dataset, args.batch_size, args.bf16, args.compile)
             flops = step_flops(model)
-            rates = steps_per_second(model, args.steps, args.repeats)
+            rates, warm_up_seconds = steps_per_second(model, args.steps, args.repeats)
             median = statistics.median(rates)
             floor = flops / (rate * 1e9)
             row = {
@@ -151,6 +168,7 @@ def main() -> None:
                 "gflop_per_step": round(flops / 1e9, 4),
                 "floor_steps_per_second": round(1 / floor, 1),
                 "efficiency": round(floor * median, 3),
+                "warm_up_seconds": round(warm_up_seconds, 1),
             }
             if args.profile:
                 row.update(step_profile(model))
@@ -162,6 +180,7 @@ def main() -> None:
         "matmul_gflops_256x400x400_fp32": round(rate, 1),
         "launch_cost_us": round(launch_us, 2),
         "bf16": args.bf16,
+        "compile_update": args.compile,
         "load_average_after": os.getloadavg(),
         "batch_size": args.batch_size,
         "results": rows,

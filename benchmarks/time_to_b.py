@@ -20,7 +20,7 @@ Usage::
     python benchmarks/time_to_b.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --policy MSEPolicy --threads 2 --seeds 0 1 2
     python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --adapt-candidates 5 \\
-        --adapt-preferences 21 --out benchmarks/results/time_to_b_diffusion.json
+        --adapt-preferences 21 --compile --out benchmarks/results/time_to_b_diffusion.json
 """
 
 from __future__ import annotations
@@ -49,6 +49,8 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
     total = Timer()  # construction, training, adaptation and evaluation
     with total:
         kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
+        if args.compile:
+            kwargs["compile_update"] = True
         model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
     adapt_grid = None if args.adapt_preferences is None else evaluation_preferences(2, args.adapt_preferences - 1)
     tried = []
@@ -99,6 +101,11 @@ def main() -> None:
         type=int,
         help="adapt w_bc at this many evenly spaced preferences (2 objectives), interpolated between (default: 101)",
     )
+    parser.add_argument(
+        "--compile",
+        action="store_true",
+        help="compile the update (compile_update=True); its compilation counts as training time",
+    )
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/time_to_b.json"))
     args = parser.parse_args()
     if args.adapt_candidates is not None and args.policy != "DiffusionPolicy":
@@ -119,6 +126,7 @@ def main() -> None:
         "candidates": args.candidates if args.policy == "DiffusionPolicy" else None,
         "adapt_candidates": args.adapt_candidates,
         **({} if args.adapt_preferences is None else {"adapt_preferences": args.adapt_preferences}),
+        **({"compile_update": True} if args.compile else {}),
     }  # fmt: skip
     # Resumable: a file made with the same settings (the same data among them) keeps its finished seeds; each seed
     # is written when done.

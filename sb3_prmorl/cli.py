@@ -152,6 +152,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         device=args.device,
         verbose=args.verbose,
         use_bf16=args.bf16,
+        compile_update=args.compile,
         **settings,
     )
     formats = ["csv"] + (["stdout"] if args.verbose else [])
@@ -334,6 +335,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="train and act in float32 (default: bfloat16 autocast where the hardware runs it fast)",
     )  # fmt: skip
     precision.add_argument("--bf16", dest="bf16", action="store_true", help="bfloat16 autocast even where it is slow")
+    train.add_argument(
+        "--compile",
+        action="store_true",
+        help="compile the update with torch.compile (compile_update=True): Diffusion about 1.2x faster on a CPU, "
+        "after a one-off compilation of about 30 s",
+    )
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--device", default="auto")
     train.add_argument("--log-interval", type=int, default=1000)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -81,6 +82,11 @@ class PRMORL(OfflineMOAlgorithm):
         (:func:`sb3_prmorl.precision.bf16_is_fast`: a CPU with AMX or AVX512-BF16, a GPU of compute capability
         8.0 or more) and off elsewhere; ``False`` always trains and acts in float32. The choice is made on the
         machine that runs the model, so a model saved with ``None`` follows the machine it is loaded on.
+    :param compile_update: compile the update's critic and actor losses (their forward and backward passes) with
+        ``torch.compile``. On a 2-core CPU this gives the Diffusion policy about 1.2x the gradient steps per
+        second, and MSE and CVAE nothing (``benchmarks/speed.py --compile``), after a one-off compilation of about
+        30 s at the first ``train`` call (torch caches it on disk for later runs). Needs a C++ compiler on a CPU.
+        Acting is never compiled.
     :param policy_kwargs: further keyword arguments of the policy
     :param tensorboard_log: tensorboard log folder
     :param verbose: 0 silent, 1 training logs on stdout
@@ -122,6 +128,7 @@ class PRMORL(OfflineMOAlgorithm):
         use_dataset_preferences: bool = False,
         act_within_data_preferences: bool | None = None,
         use_bf16: bool | None = None,
+        compile_update: bool = False,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         verbose: int = 0,
@@ -179,6 +186,9 @@ class PRMORL(OfflineMOAlgorithm):
         self.ema_start = ema_start
         self.ema_every = ema_every
         self.act_within_data_preferences = act_within_data_preferences
+        self.compile_update = compile_update
+        # Built at the first compiled update; never saved (a compiled function is tied to this process).
+        self._compiled_losses: tuple[Callable[..., Any], Callable[..., Any]] | None = None
         #: Per objective, the lowest and the highest weight among the training data's behaviour preferences.
         self.data_preference_range: list[list[float]] | None = None
         if _init_setup_model:
@@ -257,13 +267,14 @@ class PRMORL(OfflineMOAlgorithm):
         self.policy.set_training_mode(True)
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
         clip = self.resolved_max_grad_norm
+        critic_loss_of, actor_loss_of = self._loss_functions()
         for _ in range(gradient_steps):
             self._n_updates += 1
             batch = self.replay_buffer.sample(batch_size)
             conditions = self._conditions(batch.observations, batch.preferences, batch.bc_weights)
 
             with self._autocast():
-                critic_loss, q_mean = self._critic_loss(batch, conditions)
+                critic_loss, q_mean = critic_loss_of(batch, conditions)
             self.critic.optimizer.zero_grad(set_to_none=True)
             critic_loss.backward()
             clip_grad_norm_(self.critic.parameters(), clip)
@@ -273,7 +284,7 @@ class PRMORL(OfflineMOAlgorithm):
 
             if self._n_updates % self.policy_delay == 0:
                 with self._autocast():
-                    actor_loss, bc_loss, scale = self._actor_loss(batch, conditions)
+                    actor_loss, bc_loss, scale = actor_loss_of(batch, conditions)
                 self.actor.optimizer.zero_grad(set_to_none=True)
                 actor_loss.backward()
                 clip_grad_norm_(self.actor.parameters(), clip)
@@ -283,6 +294,14 @@ class PRMORL(OfflineMOAlgorithm):
                 self.logger.record_mean("train/bc_loss", bc_loss.item())
                 self.logger.record_mean("train/lambda", scale.item())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+
+    def _loss_functions(self) -> tuple[Callable[..., Any], Callable[..., Any]]:
+        """The critic and actor loss functions of an update: compiled with ``compile_update``, else as written."""
+        if not self.compile_update:
+            return self._critic_loss, self._actor_loss
+        if self._compiled_losses is None:
+            self._compiled_losses = (th.compile(self._critic_loss), th.compile(self._actor_loss))
+        return self._compiled_losses
 
     def _conditions(self, observations: th.Tensor, preferences: th.Tensor, bc_weights: th.Tensor) -> th.Tensor:
         """The actor's input ``[normalised state, preference features]`` (see ``preference_input``)."""
@@ -509,7 +528,14 @@ class PRMORL(OfflineMOAlgorithm):
             self.preference_input = "augmented"
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "actor", "actor_target", "critic", "critic_target"]
+        return [
+            *super()._excluded_save_params(),
+            "actor",
+            "actor_target",
+            "critic",
+            "critic_target",
+            "_compiled_losses",
+        ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "actor.optimizer", "critic.optimizer"], []

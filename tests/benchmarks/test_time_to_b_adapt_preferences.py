@@ -27,7 +27,7 @@ def test_adaptation_runs_at_the_requested_grid(embedded_dataset, monkeypatch, n_
     monkeypatch.setattr(time_to_b, "evaluate_pareto_front", lambda model, seed: SimpleNamespace(hypervolume=np.inf))
     args = argparse.Namespace(
         policy="MSEPolicy", bf16=False, candidates=50, adapt_candidates=None, every=4, max_steps=8,
-        adapt_preferences=n_preferences,
+        adapt_preferences=n_preferences, compile=False,
     )  # fmt: skip
     run = time_to_b.time_to_b(embedded_dataset, 0, 1.0, args)
     assert [c["step"] for c in run["checkpoints"]] == [4]
