@@ -5,8 +5,9 @@ For each seed: build the model, then repeatedly train ``--every`` gradient steps
 preferences (Algorithm 2) and evaluate the 101 x 5 front, until its hypervolume reaches B (the dataset's own
 non-dominated returns) or ``--max-steps`` is spent. Every second counts: construction, training, and each
 adaptation and evaluation made only to decide whether to stop. Writes one JSON with the per-seed times (split
-into training, adaptation and evaluation), the checkpoints tried and their Hv, and the median; it is rewritten
-after each seed, and a rerun with the same settings skips the seeds already there.
+into training, adaptation and evaluation), the checkpoints tried and their Hv, and the median (a seed that never
+reached B counting as slower than any that did); it is rewritten after each seed, and a rerun with the same
+settings skips the seeds already there.
 
 Models take the library's defaults and its default precision
 (bfloat16 where the CPU runs it fast; ``--fp32`` or ``--bf16`` to choose). The Diffusion policy's
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 from pathlib import Path
@@ -77,6 +79,21 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
         if front.hypervolume >= behaviour_hv:
             return {"seed": seed, "seconds_to_b": elapsed, "checkpoints": tried}
     return {"seed": seed, "seconds_to_b": None, "checkpoints": tried}
+
+
+def median_seconds_to_b(runs: list[dict], n_seeds: int) -> float | None:
+    """
+    The median of the seeds' seconds to B, a seed that never reached B counting as slower than every seed that
+    did (so the median is known while more than half of them reached it).
+
+    :param runs: the finished seeds' runs (``seconds_to_b`` ``None``: B not reached within ``--max-steps``)
+    :param n_seeds: the seeds asked for; ``None`` until all of them have run
+    :return: the median, or ``None`` when seeds are missing or the median seed did not reach B
+    """
+    if len(runs) < n_seeds:
+        return None
+    median = statistics.median(math.inf if run["seconds_to_b"] is None else run["seconds_to_b"] for run in runs)
+    return None if math.isinf(median) else median
 
 
 def main() -> None:
@@ -138,8 +155,7 @@ def main() -> None:
         if not any(run["seed"] == seed for run in runs):
             run = time_to_b(dataset, seed, behaviour_hv, args)
             runs.append({**run, **provenance()})
-        reached = [r["seconds_to_b"] for r in runs if r["seconds_to_b"] is not None]
-        median = statistics.median(reached) if len(reached) == len(runs) == len(args.seeds) else None
+        median = median_seconds_to_b(runs, len(args.seeds))
         write_text_atomic(args.out, json.dumps({**settings, "runs": runs, "median_seconds_to_b": median}, indent=1))
     print(json.dumps({"median_seconds_to_b": median}), flush=True)
 
