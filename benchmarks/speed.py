@@ -69,26 +69,16 @@ def matmul_rate(m: int = 256, k: int = 400, n: int = 400, seconds: float = 1.0) 
     return 2 * m * k * n * count / (time.perf_counter() - start) / 1e9
 
 
-def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool, compile_update: bool) -> PRMORL | MOCQL:
-    """A PRMORL model with ``policy`` (its update compiled with ``compile_update``), or the MO-CQL baseline."""
+def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool) -> PRMORL | MOCQL:
+    """A PRMORL model with ``policy``, or the MO-CQL baseline for ``"MOCQL"``."""
     kwargs = {"dataset": dataset, "batch_size": batch_size, "seed": 0, "device": "cpu", "use_bf16": bf16}
-    if policy == "MOCQL":
-        if compile_update:
-            raise SystemExit("--compile applies to the PRMORL policies, not to MOCQL")
-        return MOCQL(**kwargs)
-    return PRMORL(policy, compile_update=compile_update, **kwargs)
+    return MOCQL(**kwargs) if policy == "MOCQL" else PRMORL(policy, **kwargs)
 
 
 def step_flops(model: PRMORL | MOCQL, n_steps: int = 2) -> float:
-    """
-    FLOPs of one gradient step, averaged over ``n_steps`` (a multiple of policy_delay covers the actor step).
-    Counted on the uncompiled update: compiling changes how the arithmetic runs, not how much of it there is.
-    """
-    compiled = getattr(model, "compile_update", False)
-    model.compile_update = False
+    """FLOPs of one gradient step, averaged over ``n_steps`` (a multiple of policy_delay covers the actor step)."""
     with FlopCounterMode(display=False) as counter:
         model.train(gradient_steps=n_steps, batch_size=model.batch_size)
-    model.compile_update = compiled
     return counter.get_total_flops() / n_steps
 
 
@@ -144,6 +134,8 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed.json")
     args = parser.parse_args()
+    if args.compile and "MOCQL" in args.policies:
+        parser.error("--compile applies to the PRMORL policies, not to MOCQL")
     if args.threads:
         th.set_num_threads(args.threads)
 
@@ -154,8 +146,10 @@ def main() -> None:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
         for policy in args.policies:
-            model = build_model(policy, dataset, args.batch_size, args.bf16, args.compile)
+            model = build_model(policy, dataset, args.batch_size, args.bf16)
+            # FLOPs are counted uncompiled: compiling changes how the arithmetic runs, not how much there is.
             flops = step_flops(model)
+            model.compile_update = args.compile
             rates, warm_up_seconds = steps_per_second(model, args.steps, args.repeats)
             median = statistics.median(rates)
             floor = flops / (rate * 1e9)

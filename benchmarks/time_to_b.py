@@ -20,8 +20,8 @@ Usage::
 
     python benchmarks/time_to_b.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --policy MSEPolicy --threads 2 --seeds 0 1 2
-    python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --adapt-candidates 5 \\
-        --adapt-preferences 21 --compile --out benchmarks/results/time_to_b_diffusion.json
+    python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --every 10000 --candidates 10 \\
+        --adapt-candidates 5 --adapt-preferences 21 --compile --out benchmarks/results/time_to_b_diffusion_compiled.json
 """
 
 from __future__ import annotations
@@ -51,9 +51,10 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
     total = Timer()  # construction, training, adaptation and evaluation
     with total:
         kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
-        if args.compile:
-            kwargs["compile_update"] = True
-        model = PRMORL(args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, **kwargs)
+        model = PRMORL(
+            args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, compile_update=args.compile,
+            **kwargs,
+        )  # fmt: skip
     adapt_grid = None if args.adapt_preferences is None else evaluation_preferences(2, args.adapt_preferences - 1)
     tried = []
     while model.num_timesteps < args.max_steps:
@@ -87,7 +88,7 @@ def median_seconds_to_b(runs: list[dict], n_seeds: int) -> float | None:
     did (so the median is known while more than half of them reached it).
 
     :param runs: the finished seeds' runs (``seconds_to_b`` ``None``: B not reached within ``--max-steps``)
-    :param n_seeds: the seeds asked for; ``None`` until all of them have run
+    :param n_seeds: how many seeds were asked for (the median waits until all of them have run)
     :return: the median, or ``None`` when seeds are missing or the median seed did not reach B
     """
     if len(runs) < n_seeds:
