@@ -3,19 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
+import acting_range
+import core
+import numpy as np
 
-import acting_range  # noqa: E402
-import core  # noqa: E402
-import numpy as np  # noqa: E402
-
-from sb3_prmorl import PRMORL  # noqa: E402
-from sb3_prmorl.toy import small_policy_kwargs  # noqa: E402
+from sb3_prmorl import PRMORL
+from sb3_prmorl.toy import small_policy_kwargs
 
 NAME = "halfcheetah-amateur_mse_s0"
 

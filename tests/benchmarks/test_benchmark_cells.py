@@ -8,15 +8,10 @@ import secrets
 import sys
 from pathlib import Path
 
+import core
+import learning_curves as lc
 import numpy as np
 import pytest
-
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-import core  # noqa: E402
-import learning_curves as lc  # noqa: E402
 
 TINY = lc.Protocol(checkpoints=(2, 4), episodes=1, preferences=3, intermediate_adapt_preferences=2, max_steps=3)
 

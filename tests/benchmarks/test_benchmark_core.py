@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
+import core
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-import core  # noqa: E402
-
-from sb3_prmorl import PAPER_SETTINGS  # noqa: E402
-from sb3_prmorl.precision import bf16_is_fast  # noqa: E402
+from sb3_prmorl import PAPER_SETTINGS
+from sb3_prmorl.precision import bf16_is_fast
 
 
 def test_cell_store_round_trips_and_never_replaces_on_create(tmp_path):

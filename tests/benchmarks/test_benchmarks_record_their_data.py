@@ -3,18 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
+import acting_range
+import core
+import diffusion_acting
 import pytest
-
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-import acting_range  # noqa: E402
-import core  # noqa: E402
-import diffusion_acting  # noqa: E402
 
 
 def test_diffusion_acting_refuses_to_extend_a_cell_of_other_data(embedded_dataset, tmp_path: Path) -> None:

@@ -4,14 +4,9 @@ zero-minus-corners value gap per objective, and of the actor's squared action.""
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-from critic_action_sensitivity import report  # noqa: E402
+from critic_action_sensitivity import report
 
 
 def run(seed: int, lam: float, zero: list[float], corners: list[float], sq_norm: float) -> dict:

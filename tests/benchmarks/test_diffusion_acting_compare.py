@@ -2,21 +2,15 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from core import CellStore
+from diffusion_acting import compare_report
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-import numpy as np  # noqa: E402
-from core import CellStore  # noqa: E402
-from diffusion_acting import compare_report  # noqa: E402
-
-from sb3_prmorl import embedded_dataset_path, load_dataset  # noqa: E402
-from sb3_prmorl.cli import behaviour_row  # noqa: E402
+from sb3_prmorl import embedded_dataset_path, load_dataset
+from sb3_prmorl.cli import behaviour_row
 
 
 def _store(folder: Path, candidates: int, fronts: dict[int, tuple[float, float, float]]) -> None:

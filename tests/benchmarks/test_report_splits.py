@@ -3,16 +3,11 @@ the cells by the precision of their machine."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-import numpy as np  # noqa: E402
-from learning_curves import (  # noqa: E402
+import numpy as np
+from learning_curves import (
     behaviour_range,
     coverage_lines,
     in_behaviour_range,

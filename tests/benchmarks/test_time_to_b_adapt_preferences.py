@@ -3,20 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import time_to_b
 
-BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
-if str(BENCHMARKS) not in sys.path:
-    sys.path.insert(0, str(BENCHMARKS))
-
-import time_to_b  # noqa: E402
-
-from sb3_prmorl import PRMORL  # noqa: E402
+from sb3_prmorl import PRMORL
 
 
 @pytest.mark.parametrize("n_preferences", [None, 5])
