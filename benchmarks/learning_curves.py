@@ -79,6 +79,7 @@ from sb3_prmorl.acting_range import beyond_data_range
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset, in_preference_gaps
 from sb3_prmorl.evaluation import evaluate_pareto_front
+from sb3_prmorl.intervals import aggregate_interval, probability_of_improvement
 from sb3_prmorl.metrics import expected_utility_max, hypervolume
 from sb3_prmorl.preferences import evaluation_preferences
 
@@ -453,6 +454,13 @@ def curves(cells: list[dict[str, Any]], variant: str | None = None) -> dict[tupl
     return table
 
 
+def final_rows(points: dict[int, list]) -> tuple[int, list] | None:
+    """Of one (dataset, method)'s :func:`curves` entry, the largest step that all its seeds reached, and its rows."""
+    seeds = max((len(rows) for rows in points.values()), default=0)
+    full = [step for step, rows in points.items() if len(rows) == seeds]
+    return (max(full), points[max(full)]) if full else None
+
+
 def mean_std(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str:
     """:func:`format_value` with the number of seeds."""
     return f"{format_value(values, unit, digits)} (n={len(values)})"
@@ -539,10 +547,65 @@ def report(args: argparse.Namespace) -> None:
         )
         reference = data.reference(loaded[name].n_objectives)
         lines += coverage_lines(name, cells, loaded[name].behaviour_front(), behaviour[name], reference)
+    lines += interval_lines(cells, behaviour)
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
     plot_fronts(cells, loaded, args)
+
+
+def interval_lines(cells: list[dict[str, Any]], behaviour: dict[str, float], reference: str = "bcp") -> list[str]:
+    """
+    Each method across datasets, with 95% stratified bootstrap intervals (:mod:`sb3_prmorl.intervals`): the IQM and
+    the mean of Hv / B over all its runs, and the probability that one of its runs beats one of ``reference``'s on
+    Hv and on EU. The whole datasets and their preference-gap variants are two groups; a group's datasets are those
+    that ``reference`` ran on (2 seeds or more), and a method enters it only with 2 seeds or more on every one. Each
+    (dataset, method) counts at the largest step that all its seeds reached, as the D4MORL table does.
+    """
+    methods, table = report_methods(cells), curves(cells)
+    finals = {key: final for key, points in table.items() if (final := final_rows(points)) and len(final[1]) >= 2}
+    lines = [
+        "## Across datasets, with 95% stratified bootstrap intervals",
+        "",
+        f"Hv / B (B: each dataset's own front) and the probability of improvement over {METHODS[reference].label} "
+        "(P(X > Y): the chance that a run of the method beats one of the reference on the same dataset, averaged "
+        "over datasets; 0.5 is a tie). Each dataset's seeds are resampled apart from the others' (2,000 "
+        "resamples, percentile intervals; with 3 seeds a dataset, an interval says more across datasets than "
+        "within one). Step: the budget of each (dataset, method), as in the tables above.",
+        "",
+    ]
+    groups = {"whole data": [], "preference-gap variants": []}
+    for name in sorted(behaviour):
+        if (name, reference) in finals:
+            groups["preference-gap variants" if DATASETS[name].gap_variant else "whole data"].append(name)
+    for group, names in groups.items():
+        if not names:
+            continue
+        lines += [
+            f"### {group}: {', '.join(names)}",
+            "",
+            "| method | steps | Hv / B IQM | Hv / B mean | P(Hv > ref) | P(EU > ref) |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for method in sorted({m for (_, m) in finals}, key=lambda m: methods[m].label):
+            if not all((name, method) in finals for name in names):
+                continue
+            runs = [finals[name, method][1] for name in names]
+            hv = [[row[0] / behaviour[name] for row in rows] for name, rows in zip(names, runs, strict=True)]
+            steps = sorted({finals[name, method][0] for name in names})
+            cells_row = [methods[method].label, ", ".join(str(step) for step in steps),
+                         aggregate_interval(hv).format(), aggregate_interval(hv, np.mean).format()]  # fmt: skip
+            if method == reference:
+                cells_row += ["-", "-"]
+            else:
+                ref_runs = [finals[name, reference][1] for name in names]
+                for index in (0, 2):
+                    ours = [[row[index] for row in rows] for rows in runs]
+                    theirs = [[row[index] for row in rows] for rows in ref_runs]
+                    cells_row.append(probability_of_improvement(ours, theirs).format(2))
+            lines.append("| " + " | ".join(cells_row) + " |")
+        lines.append("")
+    return lines
 
 
 def utility_split_lines(
@@ -678,16 +741,12 @@ def write_d4morl_table(cells: list[dict[str, Any]], behaviour: dict[str, float],
         unit, paper = DATASETS[name].hv_unit, DATASETS[name].paper_hv
         row = [f"{behaviour[name] / unit:.3g} / {paper.get('B', '-')}"]
         for method in columns:
-            points = table.get((name, method), {})
-            seeds = max((len(rows) for rows in points.values()), default=0)
-            full = [step for step, rows in points.items() if len(rows) == seeds]
-            if not full:
+            final = final_rows(table.get((name, method), {}))
+            if final is None:
                 row.append("-")
                 continue
-            step = max(full)
-            row.append(
-                f"{mean_std([r[0] for r in points[step]], unit)} [{step}] / {paper.get(methods[method].base, '-')}"
-            )
+            step, rows = final
+            row.append(f"{mean_std([r[0] for r in rows], unit)} [{step}] / {paper.get(methods[method].base, '-')}")
         lines.append(f"| {name} | " + " | ".join(row) + " |")
     write_text_atomic(args.table, "\n".join(lines) + "\n")
 
