@@ -49,11 +49,12 @@ from core import (
     Timer,
     add_thread_option,
     format_value,
+    grid_subset,
     made_on_other_data,
     provenance,
     require_clean_tree,
 )
-from learning_curves import behaviour_range, grid_subset, in_behaviour_range
+from curve_report import behaviour_range, in_behaviour_range
 
 from sb3_prmorl import PRMORL, MODataset, evaluate_pareto_front
 from sb3_prmorl._io import write_text_atomic

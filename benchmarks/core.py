@@ -40,6 +40,7 @@ from sb3_prmorl.data.preference_gaps import PREFERENCE_GAP_VARIANTS
 from sb3_prmorl.evaluation import ParetoFrontResult
 from sb3_prmorl.paper import MOSB_BC_SCALE
 from sb3_prmorl.precision import bf16_is_fast
+from sb3_prmorl.preferences import evaluation_preferences
 from sb3_prmorl.version import __version__
 
 # --- provenance -----------------------------------------------------------------------------------------------
@@ -539,6 +540,22 @@ def load_d4morl_dataset(
 
 
 # --- results ----------------------------------------------------------------------------------------------
+
+
+def grid_subset(n_objectives: int, n_preferences: int | None, divisions: int | None = None) -> np.ndarray:
+    """
+    The evaluation grid, or ``n_preferences`` evenly spaced points of it (a cheaper screening protocol).
+
+    :param divisions: the grid's lattice divisions (``None``: the default grid, 101 points for 2 objectives)
+    """
+    return evenly_spaced(evaluation_preferences(n_objectives, divisions), n_preferences)
+
+
+def evenly_spaced(points: np.ndarray, n: int | None) -> np.ndarray:
+    """``n`` evenly spaced rows of ``points``, first and last included (all of them for ``None`` or ``n >= len``)."""
+    if n is None or n >= len(points):
+        return points
+    return points[np.linspace(0, len(points) - 1, n).round().astype(int)]
 
 
 def front_metrics(result: ParetoFrontResult) -> dict[str, Any]:

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import core
+import curve_report
 import learning_curves as lc
 import numpy as np
 import pytest
@@ -74,7 +75,7 @@ def test_a_fixed_only_cell_gains_its_last_adapted_front_without_retraining(
     assert last["fixed"] == fixed_front  # the fixed front as it was
     assert sampled == [1] and last["protocol"]["adapt_action_candidates"] == 1
     assert last["protocol"]["n_action_candidates"] == 3 and last["protocol"]["adapt_preferences"] == 3
-    assert adapting.is_complete(store.load(adapting.name)) and lc.main_variant(cell) == "adapted"
+    assert adapting.is_complete(store.load(adapting.name)) and curve_report.main_variant(cell) == "adapted"
 
     other = dataclasses.replace(_task("mse", dataclasses.replace(TINY, adapt=False)), name="toy_other")
     lc.run_resumable(other, embedded_dataset, store, tmp_path)
@@ -157,10 +158,10 @@ def test_a_cell_evaluates_on_the_grid_of_its_divisions(embedded_dataset) -> None
     assert point["protocol"]["n_preferences"] == 4 and point["protocol"]["divisions"] == 3
     assert len(point["front"]["mean_returns"]) == 4
     # The report rebuilds that grid from the record (EUM of cells older than its record, EU splits, 3-D plots).
-    np.testing.assert_allclose(lc.checkpoint_preferences(point, 2)[:, 0], [0.0, 1 / 3, 2 / 3, 1.0])
+    np.testing.assert_allclose(curve_report.checkpoint_preferences(point, 2)[:, 0], [0.0, 1 / 3, 2 / 3, 1.0])
     front = {key: value for key, value in point["front"].items() if key != "expected_utility_max"}
     # Mean returns are stored to 3 decimals, so the rebuilt EUM is within 5e-4 of the recorded one.
-    assert lc.front_eum(front, point) == pytest.approx(point["front"]["expected_utility_max"], abs=5e-4)
+    assert curve_report.front_eum(front, point) == pytest.approx(point["front"]["expected_utility_max"], abs=5e-4)
 
 
 def test_a_cell_records_its_data_and_is_not_extended_on_other_data(embedded_dataset, tmp_path: Path) -> None:

@@ -3,7 +3,7 @@ with stratified bootstrap intervals, over the datasets BC(P) ran on."""
 
 from __future__ import annotations
 
-from learning_curves import interval_lines
+from curve_report import interval_lines
 
 
 def _cell(dataset: str, method: str, seed: int, hv: float, eu: float, step: int = 10_000) -> dict:

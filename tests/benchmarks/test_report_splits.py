@@ -7,7 +7,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
-from learning_curves import (
+from curve_report import (
     behaviour_range,
     coverage_lines,
     in_behaviour_range,
