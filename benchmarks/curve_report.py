@@ -198,10 +198,11 @@ def interval_lines(cells: list[dict[str, Any]], behaviour: dict[str, float], ref
     """
     methods, table = report_methods(cells), curves(cells)
     finals = {key: final for key, points in table.items() if (final := final_rows(points)) and len(final[1]) >= 2}
+    label = METHODS[reference].label
     lines = [
         "## Across datasets, with 95% stratified bootstrap intervals",
         "",
-        f"Hv / B (B: each dataset's own front) and the probability of improvement over {METHODS[reference].label} "
+        f"Hv / B (B: each dataset's own front) and the probability of improvement over {label} "
         "(P(X > Y): the chance that a run of the method beats one of the reference on the same dataset, averaged "
         "over datasets; 0.5 is a tie). Each dataset's seeds are resampled apart from the others' (2,000 "
         "resamples, percentile intervals; with 3 seeds a dataset, an interval says more across datasets than "
@@ -218,7 +219,7 @@ def interval_lines(cells: list[dict[str, Any]], behaviour: dict[str, float], ref
         lines += [
             f"### {group}: {', '.join(names)}",
             "",
-            "| method | steps | Hv / B IQM | Hv / B mean | P(Hv > ref) | P(EU > ref) |",
+            f"| method | steps | Hv / B IQM | Hv / B mean | P(Hv > {label}) | P(EU > {label}) |",
             "| --- | --- | --- | --- | --- | --- |",
         ]
         for method in sorted({m for (_, m) in finals}, key=lambda m: methods[m].label):
