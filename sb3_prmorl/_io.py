@@ -7,6 +7,7 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 
 @contextlib.contextmanager
@@ -67,3 +68,25 @@ def write_text_exclusive(path: str | os.PathLike[str], text: str) -> bool:
     except FileExistsError:
         return False
     return True
+
+
+def load_versioned_state(path: str | os.PathLike[str], what: str, version: int) -> dict[str, Any]:
+    """
+    Read a ``torch.save`` dict of one of our file kinds with torch's restricted unpickler (``weights_only``: no
+    code from the file runs) and check its ``"format"`` entry.
+
+    :param path: the file
+    :param what: the kind of file, for the errors (``"SAC run state"``)
+    :param version: the format version this code reads
+    :raises ValueError: for a file torch cannot read as tensors and plain values, or one of another version
+    """
+    import torch
+
+    try:
+        state = torch.load(path, weights_only=True)
+    except Exception as error:
+        raise ValueError(f"{path}: not a {what} ({type(error).__name__}: {error})") from error
+    if not isinstance(state, dict) or state.get("format") != version:
+        found = state.get("format") if isinstance(state, dict) else type(state).__name__
+        raise ValueError(f"{path}: {what} format {found!r}, this version reads {version}")
+    return state

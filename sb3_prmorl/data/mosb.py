@@ -13,6 +13,7 @@ also stores the env's own vector reward, which the converter's recomputation mus
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -27,12 +28,21 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
+from sb3_prmorl.data.behaviour_policy import as_json_argument, load_behaviour_policy, save_behaviour_policy
 from sb3_prmorl.data.d4rl import save_d4rl
 from sb3_prmorl.data.sac_run_state import capture_run_state, load_run_state, restore_run_state, save_run_state
 from sb3_prmorl.envs import make_env
 from sb3_prmorl.version import __version__
 
-__all__ = ["MOSB_KINDS", "SACRecipe", "ScalarRewardRecorder", "StopAtReturn", "collect_mosb", "collect_mosb_datasets"]
+__all__ = [
+    "MOSB_KINDS",
+    "SACRecipe",
+    "ScalarRewardRecorder",
+    "StopAtReturn",
+    "collect_mosb",
+    "collect_mosb_datasets",
+    "rollout_mosb",
+]
 
 #: The dataset kinds :func:`collect_mosb` makes.
 MOSB_KINDS = ("medium", "medium-replay", "medium-expert")
@@ -139,14 +149,20 @@ class StopAtReturn(BaseCallback):
 
 
 def _rollout(model: Any, env_id: str, n_steps: int, seed: int, env_kwargs: dict[str, Any]) -> dict[str, np.ndarray]:
-    """``n_steps`` transitions of the SAC policy (stochastic, as D4RL's were), episode after episode."""
+    """
+    ``n_steps`` transitions of the SAC policy (stochastic, as D4RL's were), episode after episode. The action
+    noise comes from torch's generator seeded with ``seed`` and put back afterwards, so a saved policy rolls out
+    the same data outside the run that trained it.
+    """
     recorder = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     observation, _ = recorder.reset(seed=seed)
-    for _ in range(n_steps):
-        action, _ = model.predict(observation, deterministic=False)
-        observation, _, terminated, truncated, _ = recorder.step(action)
-        if terminated or truncated:
-            observation, _ = recorder.reset()
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        for _ in range(n_steps):
+            action, _ = model.predict(observation, deterministic=False)
+            observation, _, terminated, truncated, _ = recorder.step(action)
+            if terminated or truncated:
+                observation, _ = recorder.reset()
     recorder.close()
     return recorder.take()
 
@@ -211,9 +227,12 @@ def collect_mosb(
         transitions recorded so far) every ``eval_every`` SAC steps and after the medium rollouts; where it
         exists, the collection resumes from it and writes the same data as a run that never stopped. It is
         refused if made for another env, kinds or recipe, and removed once the data are written.
-    :return: the path written
+    :return: the path written; the medium (and, for ``"medium-expert"``, the expert) SAC policy is written beside
+        it as ``<stem>_medium_policy.pt`` (``<stem>_expert_policy.pt``), see :func:`rollout_mosb`
     """
-    return _collect(env_id, {kind: Path(path)}, recipe or SACRecipe(), progress_bar, checkpoint)[kind]
+    path = Path(path)
+    policies = {stage: path.with_name(f"{path.stem}_{stage}_policy.pt") for stage in ("medium", "expert")}
+    return _collect(env_id, {kind: path}, recipe or SACRecipe(), progress_bar, checkpoint, policies)[kind]
 
 
 def collect_mosb_datasets(
@@ -234,10 +253,40 @@ def collect_mosb_datasets(
     :param recipe: see :func:`collect_mosb`
     :param progress_bar: see :func:`collect_mosb`
     :param checkpoint: see :func:`collect_mosb`
-    :return: the path written for each kind
+    :return: the path written for each kind; the SAC policies go to ``<folder>/<env_id>_medium_policy.pt`` and,
+        with ``"medium-expert"``, ``<folder>/<env_id>_expert_policy.pt`` (see :func:`rollout_mosb`)
     """
     paths = {kind: Path(folder) / f"{env_id}_{kind}.hdf5" for kind in kinds}
-    return _collect(env_id, paths, recipe or SACRecipe(), progress_bar, checkpoint)
+    policies = {stage: Path(folder) / f"{env_id}_{stage}_policy.pt" for stage in ("medium", "expert")}
+    return _collect(env_id, paths, recipe or SACRecipe(), progress_bar, checkpoint, policies)
+
+
+def rollout_mosb(
+    policy: str | os.PathLike[str], path: str | os.PathLike[str], n_steps: int | None = None, seed: int | None = None
+) -> Path:
+    """
+    Make a ``"medium"`` file again from a saved behaviour policy, without training: with the run's own
+    ``n_steps`` and seed it holds the same transitions as the file the run wrote (on the same kind of CPU).
+
+    :param policy: a ``<env_id>_medium_policy.pt`` written by :func:`collect_mosb_datasets` or
+        :func:`collect_mosb`
+    :param path: the ``.hdf5`` file to write
+    :param n_steps: transitions to roll out (``None``: the run's ``n_steps``)
+    :param seed: seeds the rollouts (``None``: the run's)
+    :return: the path written
+    """
+    model, description = load_behaviour_policy(policy)
+    about = description["about"]
+    if about.get("stage") != "medium":
+        raise ValueError(f"{policy}: a policy of the {about.get('stage')!r} stage; medium data need the medium one")
+    n_steps = about["recipe"]["n_steps"] if n_steps is None else n_steps
+    rollout_seed = about["rollout_seed"] if seed is None else seed + 1
+    started = time.time()
+    arrays = _rollout(model, description["env_id"], n_steps, rollout_seed, description["env_kwargs"])
+    recipe = dict(about["recipe"], n_steps=n_steps, seed=rollout_seed - 1)
+    metadata = _metadata(description["env_id"], "medium", about, recipe, time.time() - started, started)
+    metadata["behaviour_policy_sha256"] = description["sha256"]
+    return _write(path, description["env_id"], arrays, metadata)
 
 
 def _fingerprint(env_id: str, kinds: list[str], recipe: SACRecipe) -> dict[str, str]:
@@ -280,6 +329,7 @@ def _collect(
     recipe: SACRecipe,
     progress_bar: bool,
     checkpoint: str | os.PathLike[str] | None,
+    policies: dict[str, Path],
 ) -> dict[str, Path]:
     from stable_baselines3 import SAC
 
@@ -296,6 +346,8 @@ def _collect(
             "sac_kwargs: SAC trains in one learn call per eval_every steps, where a learning-rate schedule or "
             "action noise would start again; pass a constant learning_rate and no action_noise"
         )
+    as_json_argument(recipe.sac_kwargs.get("policy_kwargs", {}), "sac_kwargs['policy_kwargs']")
+    as_json_argument(env_kwargs, "env_kwargs")
     started = time.time()
     training = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     training.reset(seed=seed)
@@ -327,15 +379,27 @@ def _collect(
         extra = {"fingerprint": json.dumps(fingerprint), "progress": json.dumps(saved), "medium": arrays}
         save_run_state(checkpoint, capture_run_state(model, extra))
 
+    def about(stage: str) -> dict[str, Any]:
+        """What a saved policy records of the run that trained it."""
+        return {
+            "stage": stage,
+            "train_timesteps": progress["medium_timesteps"],
+            "expert_timesteps": expert_timesteps if stage == "expert" else None,
+            "evaluations": stop.history if stop is not None else [],
+            "recipe": _recipe_fields(recipe),
+            "rollout_seed": seed + 1 if stage == "medium" else seed + 2,
+            "library_version": __version__,
+        }
+
     if progress["stage"] == "medium":
         _train(model, recipe.train_timesteps, recipe.eval_every, stop, progress_bar, save)
         progress["medium_timesteps"] = model.num_timesteps
+        save_behaviour_policy(policies["medium"], model, env_id, env_kwargs, about("medium"))
         if "medium" in paths or "medium-expert" in paths:
             medium = _rollout(model, env_id, recipe.n_steps, seed + 1, env_kwargs)
         progress["stage"] = "expert"
         if "medium-expert" in paths:
             save()
-    medium_timesteps = progress["medium_timesteps"]
     data: dict[str, dict[str, np.ndarray]] = {}
     if "medium-replay" in paths:
         data["medium-replay"] = training.take()
@@ -345,47 +409,70 @@ def _collect(
         assert medium is not None
         training.recording = False  # the expert's training transitions are not part of the data
         _train(model, expert_timesteps, recipe.eval_every, None, progress_bar, save)
+        save_behaviour_policy(policies["expert"], model, env_id, env_kwargs, about("expert"))
         expert = _rollout(model, env_id, recipe.n_steps, seed + 2, env_kwargs)
         data["medium-expert"] = {key: np.concatenate((medium[key], expert[key])) for key in expert}
     training.close()
     collection_seconds = seconds()
+    medium_sha256 = hashlib.sha256(policies["medium"].read_bytes()).hexdigest()
+    recipe_fields = _recipe_fields(recipe)
     written = {}
     for kind, path in paths.items():
-        arrays = data[kind]
-        metadata = {
-            "collector": "sb3_prmorl.data.mosb",
-            "env_id": env_id,
-            "kind": kind,
-            "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
-            "train_timesteps": medium_timesteps,
-            "train_timesteps_cap": recipe.train_timesteps,
-            "target_return": recipe.target_return,
-            "eval_every": recipe.eval_every,
-            "evaluations": stop.history if stop is not None else [],
-            "expert_timesteps": expert_timesteps if kind == "medium-expert" else None,
-            "n_steps": recipe.n_steps,
-            "seed": seed,
-            "sac_kwargs": {key: repr(value) for key, value in recipe.sac_kwargs.items()},
-            "env_kwargs": {key: repr(value) for key, value in env_kwargs.items()},
-            "collection_seconds": round(collection_seconds, 2),
-            "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(progress["started"])),
-            "library_version": __version__,
-        }
-        written[kind] = save_d4rl(
-            path,
-            observations=arrays["observations"],
-            actions=arrays["actions"],
-            rewards=arrays["rewards"],
-            terminals=arrays["terminals"],
-            timeouts=arrays["timeouts"],
-            qpos=arrays["qpos"],
-            qvel=arrays["qvel"],
-            next_observations=arrays["next_observations"],
-            next_qpos=arrays["next_qpos"],
-            env_id=env_id,
-            metadata=metadata,
-            extra={"infos/objectives": arrays["objectives"]},
-        )
+        metadata = _metadata(env_id, kind, about("medium"), recipe_fields, collection_seconds, progress["started"])
+        metadata["expert_timesteps"] = expert_timesteps if kind == "medium-expert" else None
+        metadata["behaviour_policy_sha256"] = medium_sha256
+        written[kind] = _write(path, env_id, data[kind], metadata)
     if checkpoint is not None:
         Path(checkpoint).unlink(missing_ok=True)
     return written
+
+
+def _recipe_fields(recipe: SACRecipe) -> dict[str, Any]:
+    """The recipe as JSON values (SAC and env arguments as their repr, as the file's metadata keeps them)."""
+    fields = asdict(recipe)
+    fields["sac_kwargs"] = {key: repr(value) for key, value in recipe.sac_kwargs.items()}
+    fields["env_kwargs"] = {key: repr(value) for key, value in recipe.env_kwargs.items()}
+    return fields
+
+
+def _metadata(
+    env_id: str, kind: str, about: dict[str, Any], recipe: dict[str, Any], seconds: float, started: float
+) -> dict[str, Any]:
+    """A MOSB file's metadata: the behaviour, its SAC budget and evaluations, and the collection."""
+    return {
+        "collector": "sb3_prmorl.data.mosb",
+        "env_id": env_id,
+        "kind": kind,
+        "behaviour": "stable_baselines3.SAC on info['scalar_reward']",
+        "train_timesteps": about["train_timesteps"],
+        "train_timesteps_cap": recipe["train_timesteps"],
+        "target_return": recipe["target_return"],
+        "eval_every": recipe["eval_every"],
+        "evaluations": about["evaluations"],
+        "expert_timesteps": None,
+        "n_steps": recipe["n_steps"],
+        "seed": recipe["seed"],
+        "sac_kwargs": recipe["sac_kwargs"],
+        "env_kwargs": recipe["env_kwargs"],
+        "collection_seconds": round(seconds, 2),
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
+        "library_version": __version__,
+    }
+
+
+def _write(path: str | os.PathLike[str], env_id: str, arrays: dict[str, np.ndarray], metadata: dict[str, Any]) -> Path:
+    return save_d4rl(
+        path,
+        observations=arrays["observations"],
+        actions=arrays["actions"],
+        rewards=arrays["rewards"],
+        terminals=arrays["terminals"],
+        timeouts=arrays["timeouts"],
+        qpos=arrays["qpos"],
+        qvel=arrays["qvel"],
+        next_observations=arrays["next_observations"],
+        next_qpos=arrays["next_qpos"],
+        env_id=env_id,
+        metadata=metadata,
+        extra={"infos/objectives": arrays["objectives"]},
+    )

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 import torch
 
-from sb3_prmorl._io import atomic_path
+from sb3_prmorl._io import atomic_path, load_versioned_state
 
 __all__ = ["RUN_STATE_FORMAT", "capture_run_state", "load_run_state", "restore_run_state", "save_run_state"]
 
@@ -123,14 +123,7 @@ def load_run_state(path: str | os.PathLike[str]) -> dict[str, Any]:
     :param path: the file
     :raises ValueError: for a file that is no run state, or one of another format version
     """
-    try:
-        state = torch.load(path, weights_only=True)
-    except Exception as error:
-        raise ValueError(f"{path}: not a SAC run state ({type(error).__name__}: {error})") from error
-    if not isinstance(state, dict) or state.get("format") != RUN_STATE_FORMAT:
-        found = state.get("format") if isinstance(state, dict) else type(state).__name__
-        raise ValueError(f"{path}: run state format {found!r}, this version reads {RUN_STATE_FORMAT}")
-    return state
+    return load_versioned_state(path, "SAC run state", RUN_STATE_FORMAT)
 
 
 def restore_run_state(model: Any, state: dict[str, Any]) -> dict[str, Any]:
