@@ -4,14 +4,18 @@ outside the data's range and any preference gaps, fronts against B, and the meth
 intervals), the D4MORL- or MOSB-style table (each cell at the largest budget all its seeds reached) and the plots
 (Hv against gradient steps and against training wall-clock, each front beside the data's returns).
 
-``benchmarks/learning_curves.py --report`` runs it; the cells are the ones ``learning_curves.py`` writes.
+``benchmarks/learning_curves.py --report`` runs it; the cells are the ones ``learning_curves.py`` writes. What the
+report needs of each dataset (its front B, its range of behaviour preferences, its gaps and trajectory returns) is
+kept beside the cells as ``<out>/data/<name>.json`` (:class:`DataSummary`), so that the report is rebuilt on a
+machine without the data, such as one where a MOSB file cannot be made again bit for bit.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +36,94 @@ DEFAULT_TABLE = Path("benchmarks/results/d4morl_table.md")
 def load_named_dataset(name: str, args: argparse.Namespace) -> MODataset:
     """A registry dataset, read from the ``--cache-data`` folder."""
     return DATASETS[name].load(args.cache_data, args.pgmorl, args.n_trajectories)
+
+
+@dataclass(frozen=True)
+class DataSummary:
+    """
+    What the report uses of one dataset, small enough to commit beside the cells.
+
+    :param name: the registry name
+    :param fingerprint: :meth:`~sb3_prmorl.data.MODataset.fingerprint` of the data
+    :param behaviour_hv: B, the Hv of the data's trajectory returns against the dataset's reference point
+    :param behaviour_range: per-objective ``[low, high]`` of the behaviour preferences (:func:`behaviour_range`)
+    :param preference_gaps: the ``preference_gaps`` record of a gap variant's metadata (empty for whole data)
+    :param behaviour_front: B's points
+    :param trajectory_returns: every trajectory's returns, for the front plots
+    """
+
+    name: str
+    fingerprint: str
+    behaviour_hv: float
+    behaviour_range: list[list[float]]
+    preference_gaps: list[dict[str, Any]]
+    behaviour_front: np.ndarray
+    trajectory_returns: np.ndarray
+
+    @property
+    def n_objectives(self) -> int:
+        """The number of objectives."""
+        return self.trajectory_returns.shape[1]
+
+    @classmethod
+    def of(cls, name: str, dataset: MODataset) -> DataSummary:
+        """The summary of a registry dataset, read from its data."""
+        return cls(
+            name=name,
+            fingerprint=dataset.fingerprint(),
+            behaviour_hv=behaviour_row(dataset, DATASETS[name].reference(dataset.n_objectives))[1],
+            behaviour_range=behaviour_range(dataset),
+            preference_gaps=dataset.metadata.get("preference_gaps", []),
+            behaviour_front=dataset.behaviour_front(),
+            trajectory_returns=dataset.trajectory_returns(),
+        )
+
+    def write(self, path: Path) -> None:
+        """Write the summary as JSON (floats in full: the report made from it equals the one made from the data)."""
+        record = {key: getattr(self, key) for key in self.__dataclass_fields__}
+        record = {key: value.tolist() if isinstance(value, np.ndarray) else value for key, value in record.items()}
+        write_text_atomic(path, json.dumps(record, indent=1) + "\n")
+
+    @classmethod
+    def read(cls, path: Path) -> DataSummary:
+        """Read a summary written by :meth:`write`."""
+        record = json.loads(path.read_text(encoding="utf-8"))
+        for key in ("behaviour_front", "trajectory_returns"):
+            record[key] = np.asarray(record[key], dtype=np.float64)
+        return cls(**record)
+
+
+def data_summaries(
+    names: Sequence[str], cells: list[dict[str, Any]], args: argparse.Namespace
+) -> dict[str, DataSummary]:
+    """
+    Each dataset's :class:`DataSummary`: from the data where they are here and are the cells' own (the summary in
+    ``<out>/data/`` is then written anew), else from that stored summary.
+
+    :raises SystemExit: where a dataset is neither here nor summarised, or neither is the data the cells ran on
+    """
+    summaries = {}
+    for name in names:
+        path = args.out / "data" / f"{name}.json"
+        stored = DataSummary.read(path) if path.is_file() else None
+        recorded = {cell.get("data_fingerprint") for cell in cells if cell["dataset"] == name} - {None}
+        try:
+            summary = DataSummary.of(name, load_named_dataset(name, args))
+        except (SystemExit, OSError, ValueError) as error:
+            if stored is None:
+                raise SystemExit(f"{name}: no data here ({error}) and no summary in {path}") from error
+            summary = stored
+        if recorded and summary.fingerprint not in recorded:
+            if stored is None or stored.fingerprint not in recorded:
+                raise SystemExit(
+                    f"{name}: the data here (fingerprint {summary.fingerprint[:8]}) are not those its cells ran on "
+                    f"({', '.join(sorted(f[:8] for f in recorded))}), and {path} does not hold those either"
+                )
+            summary = stored
+        elif summary is not stored:
+            summary.write(path)
+        summaries[name] = summary
+    return summaries
 
 
 def checkpoint_preferences(point: dict[str, Any], n_objectives: int) -> np.ndarray:
@@ -105,10 +197,8 @@ def report(args: argparse.Namespace) -> None:
     cells = CellStore(args.out / "cells").cells()
     datasets = sorted({cell["dataset"] for cell in cells})
     methods = report_methods(cells)
-    loaded = {name: load_named_dataset(name, args) for name in datasets}
-    behaviour = {
-        name: behaviour_row(data, DATASETS[name].reference(data.n_objectives))[1] for name, data in loaded.items()
-    }
+    loaded = data_summaries(datasets, cells, args)
+    behaviour = {name: summary.behaviour_hv for name, summary in loaded.items()}
     lines = [
         "# Learning curves",
         "",
@@ -167,11 +257,13 @@ def report(args: argparse.Namespace) -> None:
             lines += utility_split_lines(
                 name,
                 cells,
-                lambda preferences, metadata=loaded[name].metadata: in_preference_gaps(preferences, metadata),
+                lambda preferences, gaps=loaded[name].preference_gaps: in_preference_gaps(
+                    preferences, {"preference_gaps": gaps}
+                ),
                 "inside and outside the preference gaps",
             )
         # Preferences beyond the data's own range of behaviour preferences are extrapolation for every method.
-        data_range = behaviour_range(loaded[name])
+        data_range = loaded[name].behaviour_range
         lines += utility_split_lines(
             name,
             cells,
@@ -180,7 +272,7 @@ def report(args: argparse.Namespace) -> None:
             f"(w_1 in [{data_range[0][0]:.2f}, {data_range[1][0]:.2f}])",
         )
         reference = data.reference(loaded[name].n_objectives)
-        lines += coverage_lines(name, cells, loaded[name].behaviour_front(), behaviour[name], reference)
+        lines += coverage_lines(name, cells, loaded[name].behaviour_front, behaviour[name], reference)
     lines += interval_lines(cells, behaviour)
     write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
@@ -428,7 +520,7 @@ def plot(cells: list[dict[str, Any]], behaviour: dict[str, float], args: argpars
         plt.close(figure)
 
 
-def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], args: argparse.Namespace) -> None:
+def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, DataSummary], args: argparse.Namespace) -> None:
     """
     Each method's front at its last checkpoint (lowest seed; PRMORL adapted where it was) over the data's own
     trajectory returns, as the paper's Figure 3: one figure per two-objective dataset, and for three objectives
@@ -457,7 +549,7 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
                 figure = plot_pareto_front(
                     returns,
                     checkpoint_preferences(point, 3),
-                    dataset.trajectory_returns(),
+                    dataset.trajectory_returns,
                     path=args.out / "plots" / f"{name}_{method}_front.png",
                     title=f"{name}: {methods[method].label} (seed {cell['seed']}, step {point['step']})",
                 )
@@ -466,7 +558,7 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, MODataset], arg
         if dataset.n_objectives != 2:
             continue
         figure, axis = plt.subplots(figsize=(6, 4.5))
-        axis.scatter(*dataset.trajectory_returns().T, s=4, c="0.75", linewidths=0, label="data (trajectory returns)")
+        axis.scatter(*dataset.trajectory_returns.T, s=4, c="0.75", linewidths=0, label="data (trajectory returns)")
         for method, cell in chosen.items():
             point = cell["checkpoints"][-1]
             returns = np.asarray(point[main_variant(cell)]["mean_returns"])
