@@ -36,6 +36,7 @@ from sb3_prmorl import PRMORL, paper_settings
 from sb3_prmorl._io import write_text_atomic, write_text_exclusive
 from sb3_prmorl.baselines import BCP, MOCQL, MORvS
 from sb3_prmorl.data import MODataset, collect_d4morl, load_d4rl, load_dataset, preference_gap_variant, save_dataset
+from sb3_prmorl.data.mosb import rollout_mosb
 from sb3_prmorl.data.preference_gaps import PREFERENCE_GAP_VARIANTS
 from sb3_prmorl.evaluation import ParetoFrontResult
 from sb3_prmorl.paper import MOSB_BC_SCALE
@@ -386,6 +387,11 @@ PAPER_HV: dict[str, dict[str, float]] = {
 }  # fmt: skip
 
 
+#: The committed SAC behaviour policies of the MOSB sets (``<env>_medium_policy.pt``, see
+#: :func:`sb3_prmorl.data.mosb.rollout_mosb`).
+BEHAVIOUR_POLICIES = Path(__file__).resolve().parent / "behaviour_policies"
+
+
 @dataclass(frozen=True)
 class BenchmarkData:
     """
@@ -454,11 +460,17 @@ class BenchmarkData:
     def load(self, cache: Path, pgmorl: Path | None = None, n_trajectories: int = 1000) -> MODataset:
         """
         Read the data from ``cache``: D4MORL sets collect ``n_trajectories`` with the PGMORL policies in
-        ``pgmorl`` when none is cached; MOSB files come from ``benchmarks/make_mosb_datasets.py``.
+        ``pgmorl`` when none is cached; MOSB files come from ``benchmarks/make_mosb_datasets.py``, and a missing
+        medium file is rolled out from its committed SAC policy in :data:`BEHAVIOUR_POLICIES` where there is one.
         """
         if self.is_mosb:
             collected_in = self.file_env_id or self.env_id
             path = cache / f"{collected_in}_{self.source[0]}.hdf5"
+            policy = BEHAVIOUR_POLICIES / f"{collected_in}_medium_policy.pt"
+            if not path.is_file() and self.source[0] == "medium" and policy.is_file():
+                # The committed SAC policy makes the medium file again in minutes, as PGMORL's make D4MORL's.
+                print(f"rolling out {policy} into {path} ...", flush=True)
+                rollout_mosb(policy, path)
             if not path.is_file():
                 raise SystemExit(
                     f"no {path}: make it with `python benchmarks/make_mosb_datasets.py --env {collected_in} "
