@@ -45,16 +45,22 @@ def as_json_argument(value: dict[str, Any], name: str) -> str:
 
 
 def save_behaviour_policy(
-    path: str | os.PathLike[str], model: Any, env_id: str, env_kwargs: dict[str, Any], about: dict[str, Any]
+    path: str | os.PathLike[str],
+    model: Any,
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    about: dict[str, Any],
+    rollout_torch_rng: torch.Tensor,
 ) -> Path:
     """
-    Write a SAC agent's actor and what rebuilds it, in one atomic replace.
+    Write a SAC agent's actor and what rebuilds it and its rollouts, in one atomic replace.
 
     :param path: the ``.pt`` file to write
     :param model: the trained ``stable_baselines3.SAC``
     :param env_id: the env it acts in, e.g. ``"MOSB-HalfCheetah-v5"``
     :param env_kwargs: arguments of that env (JSON values)
     :param about: where it came from (its training steps, evaluations, recipe), as JSON values
+    :param rollout_torch_rng: the state of torch's generator that its rollouts in the run started from
     :return: the path written
     """
     state = {
@@ -64,6 +70,7 @@ def save_behaviour_policy(
         "policy_kwargs": as_json_argument(dict(model.policy_kwargs), "sac_kwargs['policy_kwargs']"),
         "about": json.dumps(about, sort_keys=True),
         "actor": {key: value.detach().cpu().clone() for key, value in model.actor.state_dict().items()},
+        "rollout_torch_rng": rollout_torch_rng.clone(),
     }
     with atomic_path(path) as tmp:
         torch.save(state, tmp)
@@ -76,8 +83,8 @@ def load_behaviour_policy(path: str | os.PathLike[str]) -> tuple[Any, dict[str, 
 
     :param path: the file
     :return: a ``stable_baselines3.SAC`` whose actor is the saved one (its critics are untrained; ``predict``
-        uses only the actor), and the file's description: ``env_id``, ``env_kwargs``, ``about`` and ``sha256``
-        of the file
+        uses only the actor), and the file's description: ``env_id``, ``env_kwargs``, ``about``,
+        ``rollout_torch_rng`` and ``sha256`` of the file
     :raises ValueError: for a file that is no behaviour policy, of another format version, or whose weights do
         not fit the actor its arguments build
     """
@@ -88,8 +95,10 @@ def load_behaviour_policy(path: str | os.PathLike[str]) -> tuple[Any, dict[str, 
     state = load_versioned_state(path, "behaviour policy file", BEHAVIOUR_POLICY_FORMAT)
     env_kwargs = json.loads(state["env_kwargs"])
     env = make_env(state["env_id"], **env_kwargs)
-    # A one-transition buffer: the agent only acts, and SB3's default buffer would take gigabytes.
-    model = SAC("MlpPolicy", env, buffer_size=1, policy_kwargs=json.loads(state["policy_kwargs"]), device="cpu")
+    # A one-transition buffer: the agent only acts, and SB3's default buffer would take gigabytes. Building the
+    # networks draws from torch's generator, which the caller gets back as it was.
+    with torch.random.fork_rng(devices=[]):
+        model = SAC("MlpPolicy", env, buffer_size=1, policy_kwargs=json.loads(state["policy_kwargs"]), device="cpu")
     try:
         model.actor.load_state_dict(state["actor"])
     except RuntimeError as error:
@@ -98,6 +107,7 @@ def load_behaviour_policy(path: str | os.PathLike[str]) -> tuple[Any, dict[str, 
         "env_id": state["env_id"],
         "env_kwargs": env_kwargs,
         "about": json.loads(state["about"]),
+        "rollout_torch_rng": state["rollout_torch_rng"],
         "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
     }
     return model, description

@@ -150,19 +150,17 @@ class StopAtReturn(BaseCallback):
 
 def _rollout(model: Any, env_id: str, n_steps: int, seed: int, env_kwargs: dict[str, Any]) -> dict[str, np.ndarray]:
     """
-    ``n_steps`` transitions of the SAC policy (stochastic, as D4RL's were), episode after episode. The action
-    noise comes from torch's generator seeded with ``seed`` and put back afterwards, so a saved policy rolls out
-    the same data outside the run that trained it.
+    ``n_steps`` transitions of the SAC policy (stochastic, as D4RL's were), episode after episode, from env seed
+    ``seed``; the action noise comes from torch's global generator as it stands (in a run: as training left it,
+    which the saved policy records).
     """
     recorder = ScalarRewardRecorder(make_env(env_id, **env_kwargs))
     observation, _ = recorder.reset(seed=seed)
-    with torch.random.fork_rng(devices=[]):
-        torch.manual_seed(seed)
-        for _ in range(n_steps):
-            action, _ = model.predict(observation, deterministic=False)
-            observation, _, terminated, truncated, _ = recorder.step(action)
-            if terminated or truncated:
-                observation, _ = recorder.reset()
+    for _ in range(n_steps):
+        action, _ = model.predict(observation, deterministic=False)
+        observation, _, terminated, truncated, _ = recorder.step(action)
+        if terminated or truncated:
+            observation, _ = recorder.reset()
     recorder.close()
     return recorder.take()
 
@@ -272,7 +270,8 @@ def rollout_mosb(
         :func:`collect_mosb`
     :param path: the ``.hdf5`` file to write
     :param n_steps: transitions to roll out (``None``: the run's ``n_steps``)
-    :param seed: seeds the rollouts (``None``: the run's)
+    :param seed: seeds the env and the action noise (``None``: the run's env seed, and torch's generator as the
+        run's training left it, stored in the file)
     :return: the path written
     """
     model, description = load_behaviour_policy(policy)
@@ -280,9 +279,15 @@ def rollout_mosb(
     if about.get("stage") != "medium":
         raise ValueError(f"{policy}: a policy of the {about.get('stage')!r} stage; medium data need the medium one")
     n_steps = about["recipe"]["n_steps"] if n_steps is None else n_steps
-    rollout_seed = about["rollout_seed"] if seed is None else seed + 1
+    if seed is None:
+        rollout_seed, torch_rng = about["rollout_seed"], description["rollout_torch_rng"]
+    else:
+        rollout_seed, torch_rng = seed + 1, torch.Generator().manual_seed(seed + 1).get_state()
     started = time.time()
-    arrays = _rollout(model, description["env_id"], n_steps, rollout_seed, description["env_kwargs"])
+    # The caller's generator is put back afterwards.
+    with torch.random.fork_rng(devices=[]):
+        torch.set_rng_state(torch_rng)
+        arrays = _rollout(model, description["env_id"], n_steps, rollout_seed, description["env_kwargs"])
     recipe = dict(about["recipe"], n_steps=n_steps, seed=rollout_seed - 1)
     metadata = _metadata(description["env_id"], "medium", about, recipe, time.time() - started, started)
     metadata["behaviour_policy_sha256"] = description["sha256"]
@@ -394,7 +399,8 @@ def _collect(
     if progress["stage"] == "medium":
         _train(model, recipe.train_timesteps, recipe.eval_every, stop, progress_bar, save)
         progress["medium_timesteps"] = model.num_timesteps
-        save_behaviour_policy(policies["medium"], model, env_id, env_kwargs, about("medium"))
+        rollout_rng = torch.get_rng_state()
+        save_behaviour_policy(policies["medium"], model, env_id, env_kwargs, about("medium"), rollout_rng)
         if "medium" in paths or "medium-expert" in paths:
             medium = _rollout(model, env_id, recipe.n_steps, seed + 1, env_kwargs)
         progress["stage"] = "expert"
@@ -409,7 +415,8 @@ def _collect(
         assert medium is not None
         training.recording = False  # the expert's training transitions are not part of the data
         _train(model, expert_timesteps, recipe.eval_every, None, progress_bar, save)
-        save_behaviour_policy(policies["expert"], model, env_id, env_kwargs, about("expert"))
+        rollout_rng = torch.get_rng_state()
+        save_behaviour_policy(policies["expert"], model, env_id, env_kwargs, about("expert"), rollout_rng)
         expert = _rollout(model, env_id, recipe.n_steps, seed + 2, env_kwargs)
         data["medium-expert"] = {key: np.concatenate((medium[key], expert[key])) for key in expert}
     training.close()

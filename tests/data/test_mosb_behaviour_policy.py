@@ -37,7 +37,10 @@ def test_policy_file_rolls_out_the_runs_medium_data(collected, tmp_path):
     folder, paths = collected
     policy = folder / "MOSB-HalfCheetah-v5_medium_policy.pt"
     torch.manual_seed(12345)
+    before = torch.get_rng_state()
     again = rollout_mosb(policy, tmp_path / "again.hdf5")
+    # The run's generator state comes from the file, and the caller's is put back.
+    assert torch.equal(torch.get_rng_state(), before)
     original, remade = _arrays(paths["medium"]), _arrays(again)
     assert sorted(original) == sorted(remade)
     for key in original:
