@@ -44,9 +44,9 @@ def test_d4morl_data_use_the_library_defaults_or_the_papers_settings():
 def test_a_missing_mosb_file_names_the_command_that_makes_it(tmp_path):
     with pytest.raises(SystemExit, match="make_mosb_datasets.py --env MOSB-Walker2d-v5 --kinds medium-replay"):
         core.DATASETS["mosb-walker2d-medium-replay"].load(tmp_path)
-    # The Hopper sets are read from the three-objective Hopper's run.
-    with pytest.raises(SystemExit, match="make_mosb_datasets.py --env MO-Hopper-3obj-v5 --kinds medium "):
-        core.DATASETS["mosb-hopper-medium"].load(tmp_path)
+    # The Hopper sets are read from the three-objective Hopper's run (medium files come from committed policies).
+    with pytest.raises(SystemExit, match="make_mosb_datasets.py --env MO-Hopper-3obj-v5 --kinds medium-replay "):
+        core.DATASETS["mosb-hopper-medium-replay"].load(tmp_path)
 
 
 def test_provenance_and_timer():

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import argparse
 
+import curve_report
 import numpy as np
 import pytest
-
-import curve_report
 from curve_report import DataSummary, data_summaries
+
 from sb3_prmorl.data import filter_preference_bands
 from sb3_prmorl.toy import tradeoff_dataset
 
