@@ -22,7 +22,13 @@ import torch
 
 from sb3_prmorl._io import atomic_path, load_versioned_state
 
-__all__ = ["BEHAVIOUR_POLICY_FORMAT", "as_json_argument", "load_behaviour_policy", "save_behaviour_policy"]
+__all__ = [
+    "BEHAVIOUR_POLICY_FORMAT",
+    "as_json_argument",
+    "behaviour_policy_sha256",
+    "load_behaviour_policy",
+    "save_behaviour_policy",
+]
 
 #: The format's version, stored in the file; another version is refused.
 BEHAVIOUR_POLICY_FORMAT = 1
@@ -42,6 +48,11 @@ def as_json_argument(value: dict[str, Any], name: str) -> str:
         return json.dumps(value, sort_keys=True)
     except TypeError as error:
         raise ValueError(f"{name} = {value!r}: the behaviour policy file stores them as JSON, and {error}") from error
+
+
+def behaviour_policy_sha256(path: str | os.PathLike[str]) -> str:
+    """The SHA-256 of a behaviour policy file, which the data rolled out from it record."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def save_behaviour_policy(
@@ -108,6 +119,6 @@ def load_behaviour_policy(path: str | os.PathLike[str]) -> tuple[Any, dict[str, 
         "env_kwargs": env_kwargs,
         "about": json.loads(state["about"]),
         "rollout_torch_rng": state["rollout_torch_rng"],
-        "sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest(),
+        "sha256": behaviour_policy_sha256(path),
     }
     return model, description

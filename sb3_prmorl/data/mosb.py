@@ -13,7 +13,6 @@ also stores the env's own vector reward, which the converter's recomputation mus
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import time
@@ -28,7 +27,12 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
-from sb3_prmorl.data.behaviour_policy import as_json_argument, load_behaviour_policy, save_behaviour_policy
+from sb3_prmorl.data.behaviour_policy import (
+    as_json_argument,
+    behaviour_policy_sha256,
+    load_behaviour_policy,
+    save_behaviour_policy,
+)
 from sb3_prmorl.data.d4rl import save_d4rl
 from sb3_prmorl.data.sac_run_state import capture_run_state, load_run_state, restore_run_state, save_run_state
 from sb3_prmorl.envs import make_env
@@ -289,8 +293,8 @@ def rollout_mosb(
         torch.set_rng_state(torch_rng)
         arrays = _rollout(model, description["env_id"], n_steps, rollout_seed, description["env_kwargs"])
     recipe = dict(about["recipe"], n_steps=n_steps, seed=rollout_seed - 1)
-    metadata = _metadata(description["env_id"], "medium", about, recipe, time.time() - started, started)
-    metadata["behaviour_policy_sha256"] = description["sha256"]
+    seconds = time.time() - started
+    metadata = _metadata(description["env_id"], "medium", about, recipe, description["sha256"], seconds, started)
     return _write(path, description["env_id"], arrays, metadata)
 
 
@@ -421,13 +425,20 @@ def _collect(
         data["medium-expert"] = {key: np.concatenate((medium[key], expert[key])) for key in expert}
     training.close()
     collection_seconds = seconds()
-    medium_sha256 = hashlib.sha256(policies["medium"].read_bytes()).hexdigest()
+    medium_sha256 = behaviour_policy_sha256(policies["medium"])
     recipe_fields = _recipe_fields(recipe)
     written = {}
     for kind, path in paths.items():
-        metadata = _metadata(env_id, kind, about("medium"), recipe_fields, collection_seconds, progress["started"])
-        metadata["expert_timesteps"] = expert_timesteps if kind == "medium-expert" else None
-        metadata["behaviour_policy_sha256"] = medium_sha256
+        metadata = _metadata(
+            env_id,
+            kind,
+            about("medium"),
+            recipe_fields,
+            medium_sha256,
+            collection_seconds,
+            progress["started"],
+            expert_timesteps if kind == "medium-expert" else None,
+        )
         written[kind] = _write(path, env_id, data[kind], metadata)
     if checkpoint is not None:
         Path(checkpoint).unlink(missing_ok=True)
@@ -443,9 +454,19 @@ def _recipe_fields(recipe: SACRecipe) -> dict[str, Any]:
 
 
 def _metadata(
-    env_id: str, kind: str, about: dict[str, Any], recipe: dict[str, Any], seconds: float, started: float
+    env_id: str,
+    kind: str,
+    about: dict[str, Any],
+    recipe: dict[str, Any],
+    policy_sha256: str,
+    seconds: float,
+    started: float,
+    expert_timesteps: int | None = None,
 ) -> dict[str, Any]:
-    """A MOSB file's metadata: the behaviour, its SAC budget and evaluations, and the collection."""
+    """
+    A MOSB file's metadata: the behaviour (its medium policy's file hash), its SAC budget and evaluations, and the
+    collection.
+    """
     return {
         "collector": "sb3_prmorl.data.mosb",
         "env_id": env_id,
@@ -456,7 +477,7 @@ def _metadata(
         "target_return": recipe["target_return"],
         "eval_every": recipe["eval_every"],
         "evaluations": about["evaluations"],
-        "expert_timesteps": None,
+        "expert_timesteps": expert_timesteps,
         "n_steps": recipe["n_steps"],
         "seed": recipe["seed"],
         "sac_kwargs": recipe["sac_kwargs"],
@@ -464,6 +485,7 @@ def _metadata(
         "collection_seconds": round(seconds, 2),
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(started)),
         "library_version": __version__,
+        "behaviour_policy_sha256": policy_sha256,
     }
 
 
