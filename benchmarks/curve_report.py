@@ -26,6 +26,7 @@ from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.acting_range import beyond_data_range
 from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.data import MODataset, in_preference_gaps
+from sb3_prmorl.envs import objective_names
 from sb3_prmorl.intervals import aggregate_interval, probability_of_improvement
 from sb3_prmorl.metrics import expected_utility_max, hypervolume
 
@@ -97,8 +98,9 @@ def data_summaries(
     names: Sequence[str], cells: list[dict[str, Any]], args: argparse.Namespace
 ) -> dict[str, DataSummary]:
     """
-    Each dataset's :class:`DataSummary`: from the data where they are here and are the cells' own (the summary in
-    ``<out>/data/`` is then written anew), else from that stored summary.
+    Each dataset's :class:`DataSummary`: the one stored in ``<out>/data/`` where it is the cells' data's (the data
+    are then not read at all: a MOSB medium file would be rolled out anew, minutes per file), else from the data
+    where they are here and are the cells' own (the summary is then written).
 
     :raises SystemExit: where a dataset is neither here nor summarised, or neither is the data the cells ran on
     """
@@ -107,6 +109,9 @@ def data_summaries(
         path = args.out / "data" / f"{name}.json"
         stored = DataSummary.read(path) if path.is_file() else None
         recorded = {cell.get("data_fingerprint") for cell in cells if cell["dataset"] == name} - {None}
+        if stored is not None and (not recorded or stored.fingerprint in recorded):
+            summaries[name] = stored
+            continue
         try:
             summary = DataSummary.of(name, load_named_dataset(name, args))
         except (SystemExit, OSError, ValueError) as error:
@@ -555,19 +560,42 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, DataSummary], a
                 )
                 plt.close(figure)
             continue
-        if dataset.n_objectives != 2:
+        if dataset.n_objectives != 2 or not chosen:
             continue
-        figure, axis = plt.subplots(figsize=(6, 4.5))
-        axis.scatter(*dataset.trajectory_returns.T, s=4, c="0.75", linewidths=0, label="data (trajectory returns)")
-        for method, cell in chosen.items():
+        names = list(objective_names(DATASETS[name].env_id) or ()) or None
+        # One panel per method on shared axes: overlaid, seven fronts of 101 points hide each other and the data.
+        columns = min(4, len(chosen))
+        rows = -(-len(chosen) // columns)
+        figure, axes = plt.subplots(
+            rows,
+            columns,
+            figsize=(3.4 * columns, 3.0 * rows + 0.5),
+            sharex=True,
+            sharey=True,
+            squeeze=False,
+            layout="constrained",
+        )
+        behaviour_front = dataset.behaviour_front[np.argsort(dataset.behaviour_front[:, 0])]
+        for index, (axis, (method, cell)) in enumerate(zip(axes.flat, chosen.items(), strict=False)):
             point = cell["checkpoints"][-1]
-            returns = np.asarray(point[main_variant(cell)]["mean_returns"])
-            label = f"{methods[method].label} (seed {cell['seed']}, step {point['step']})"
-            axis.plot(*returns.T, marker="o", markersize=2.5, linewidth=0.8, label=label)
-        axis.set_xlabel("objective 1")
-        axis.set_ylabel("objective 2")
-        axis.legend(fontsize=7)
-        axis.set_title(f"{name}: fronts over the data")
-        figure.tight_layout()
+            axis.plot(*behaviour_front.T, color="black", linewidth=0.8, label="the data's front (B)")
+            plot_pareto_front(
+                np.asarray(point[main_variant(cell)]["mean_returns"]),
+                checkpoint_preferences(point, 2),
+                dataset.trajectory_returns,
+                ax=axis,
+                title=f"{methods[method].label}\n(seed {cell['seed']}, step {point['step']})",
+                objective_names=names,
+                colorbar=False,
+            )
+            axis.title.set_fontsize(8)
+            axis.label_outer()
+            if index:
+                axis.get_legend().remove()
+        for axis in axes.flat[len(chosen) :]:
+            axis.set_visible(False)
+        scale = plt.cm.ScalarMappable(plt.Normalize(0.0, 1.0), "viridis")
+        figure.colorbar(scale, ax=axes, label=f"preference for {(names or ['objective 1'])[0]}", shrink=0.8)
+        figure.suptitle(f"{name}: each method's front over the data")
         figure.savefig(args.out / "plots" / f"{name}_fronts.png", dpi=100)
         plt.close(figure)

@@ -70,6 +70,7 @@ def plot_pareto_front(
     ax: Any = None,
     title: str | None = None,
     objective_names: list[str] | None = None,
+    colorbar: bool = True,
 ) -> Any:
     """
     The approximate Pareto front: the policy's (averaged) vector returns coloured by their preference, over the
@@ -83,6 +84,8 @@ def plot_pareto_front(
     :param ax: a matplotlib axes to draw on (a 3-D one for 3 objectives); a new figure when ``None``
     :param title: the title
     :param objective_names: axis labels; ``objective 1, ...`` by default
+    :param colorbar: draw the preference colour bar beside a two-objective plot (figures of several panels draw
+        one for all of them instead)
     :return: the figure
     """
     returns = np.asarray(returns, dtype=np.float64)
@@ -102,7 +105,7 @@ def plot_pareto_front(
         ax.scatter(*data.T, s=4, c="0.7", alpha=0.5, linewidths=0, label="dataset trajectories")
     colours = None if preferences is None else np.asarray(preferences)[:, 0]
     points = ax.scatter(*returns.T, s=14, c=colours, cmap="viridis", vmin=0.0, vmax=1.0, label="policy")
-    if colours is not None:
+    if colours is not None and colorbar:
         figure.colorbar(points, ax=ax, label=f"preference for {names[0]}")
     ax.set_xlabel(names[0])
     ax.set_ylabel(names[1])

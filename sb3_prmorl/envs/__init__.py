@@ -17,7 +17,14 @@ from sb3_prmorl.envs.mujoco_mo import (
     MOWalker2dEnv,
 )
 from sb3_prmorl.envs.quiet import quiet_mujoco_compiler
-from sb3_prmorl.envs.registration import MO_ENV_SPECS, MOEnvSpec, env_spec, make_env, register_envs
+from sb3_prmorl.envs.registration import (
+    MO_ENV_SPECS,
+    MOEnvSpec,
+    env_spec,
+    make_env,
+    objective_names,
+    register_envs,
+)
 
 register_envs()
 
@@ -36,6 +43,7 @@ __all__ = [
     "MOWalker2dEnv",
     "env_spec",
     "make_env",
+    "objective_names",
     "quiet_mujoco_compiler",
     "register_envs",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -74,6 +75,20 @@ def make_env(env_id: str, **kwargs: Any) -> gymnasium.Env:
         )
     with quiet_mujoco_compiler():
         return gymnasium.make(env_id, **kwargs)
+
+
+def objective_names(env_id: str) -> tuple[str, ...] | None:
+    """
+    The objective names of one of the package's env ids, read from its class without building the env
+    (no MuJoCo model is compiled); ``None`` for an id the package does not register.
+
+    :param env_id: a Gymnasium id
+    """
+    spec = MO_ENV_SPECS.get(env_id)
+    if spec is None:
+        return None
+    module, name = spec.entry_point.split(":")
+    return tuple(getattr(importlib.import_module(module), name).objective_names)
 
 
 def env_spec(env: Any) -> Any:

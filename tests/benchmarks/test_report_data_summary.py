@@ -46,6 +46,20 @@ def test_summary_matches_the_data_and_is_used_once_they_are_gone(tmp_path, monke
     np.testing.assert_array_equal(read.trajectory_returns, made.trajectory_returns)
 
 
+def test_a_stored_summary_of_the_cells_data_is_used_without_reading_the_data(tmp_path, monkeypatch):
+    data = tradeoff_dataset(200, seed=1)
+    cells = [{"dataset": "mosb-halfcheetah-medium", "data_fingerprint": data.fingerprint()}]
+    _serve(monkeypatch, {"mosb-halfcheetah-medium": data})
+    data_summaries(["mosb-halfcheetah-medium"], cells, _args(tmp_path))
+
+    def refuse(name, args):
+        raise AssertionError(f"{name} was read although its summary is stored")
+
+    monkeypatch.setattr(curve_report, "load_named_dataset", refuse)
+    used = data_summaries(["mosb-halfcheetah-medium"], cells, _args(tmp_path))["mosb-halfcheetah-medium"]
+    assert used.fingerprint == data.fingerprint()
+
+
 def test_other_data_here_give_way_to_the_cells_own_summary(tmp_path, monkeypatch):
     ran_on, other = tradeoff_dataset(200, seed=1), tradeoff_dataset(200, seed=2)
     cells = [{"dataset": "mosb-halfcheetah-medium", "data_fingerprint": ran_on.fingerprint()}]

@@ -4,7 +4,7 @@ import gymnasium
 import pytest
 
 import sb3_prmorl.envs
-from sb3_prmorl.envs import MO_ENV_SPECS, make_env, register_envs
+from sb3_prmorl.envs import MO_ENV_SPECS, make_env, objective_names, register_envs
 
 
 def test_ids_registered_on_import() -> None:
@@ -33,3 +33,12 @@ def test_make_env_silences_settotalmass_only(capfd: pytest.CaptureFixture[str]) 
     # Outside env creation, MuJoCo's stderr is untouched.
     gymnasium.make("HalfCheetah-v5")
     assert "settotalmass" in capfd.readouterr().err
+
+
+def test_objective_names_are_the_envs_own_without_building_it() -> None:
+    for env_id in MO_ENV_SPECS:
+        env = make_env(env_id)
+        assert objective_names(env_id) == tuple(env.unwrapped.objective_names)
+        assert len(objective_names(env_id)) == env.unwrapped.reward_space.shape[0]
+    assert objective_names("MOSB-HalfCheetah-v5") == ("run", "energy")
+    assert objective_names("CartPole-v1") is None

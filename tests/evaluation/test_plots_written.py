@@ -33,6 +33,19 @@ def test_pareto_front_png_over_dataset(tmp_path):
 
 
 @needs_matplotlib
+def test_pareto_front_on_a_panel_of_a_larger_figure_can_leave_out_its_colour_bar():
+    from matplotlib.figure import Figure
+
+    figure = Figure()
+    left, right = figure.subplots(1, 2)
+    result = front_result(2)
+    plot_pareto_front(result.mean_returns, result.preferences, ax=left, colorbar=False)
+    assert len(figure.axes) == 2  # the two panels, no colour-bar axes
+    plot_pareto_front(result.mean_returns, result.preferences, ax=right)
+    assert len(figure.axes) == 3
+
+
+@needs_matplotlib
 def test_three_objective_front_png(tmp_path):
     path = tmp_path / "front3.png"
     result = front_result(3)
