@@ -590,6 +590,10 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, DataSummary], a
             )
             axis.title.set_fontsize(8)
             axis.label_outer()
+            if index + columns >= len(chosen):
+                # The lowest panel of its column, though not in the last row: it keeps the x axis's labels.
+                axis.tick_params(labelbottom=True)
+                axis.set_xlabel((names or ["objective 1"])[0])
             if index:
                 axis.get_legend().remove()
         for axis in axes.flat[len(chosen) :]:
