@@ -562,7 +562,8 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, DataSummary], a
             continue
         if dataset.n_objectives != 2 or not chosen:
             continue
-        names = list(objective_names(DATASETS[name].env_id) or ()) or None
+        # The same labels that plot_pareto_front falls back to, so that the figure's own labels match its panels'.
+        names = list(objective_names(DATASETS[name].env_id) or ()) or ["objective 1", "objective 2"]
         # One panel per method on shared axes: overlaid, seven fronts of 101 points hide each other and the data.
         columns = min(4, len(chosen))
         rows = -(-len(chosen) // columns)
@@ -591,15 +592,15 @@ def plot_fronts(cells: list[dict[str, Any]], datasets: dict[str, DataSummary], a
             axis.title.set_fontsize(8)
             axis.label_outer()
             if index + columns >= len(chosen):
-                # The lowest panel of its column, though not in the last row: it keeps the x axis's labels.
+                # The lowest panel of its column keeps the x axis's labels, also above an empty slot of the last row.
                 axis.tick_params(labelbottom=True)
-                axis.set_xlabel((names or ["objective 1"])[0])
+                axis.set_xlabel(names[0])
             if index:
                 axis.get_legend().remove()
         for axis in axes.flat[len(chosen) :]:
             axis.set_visible(False)
         scale = plt.cm.ScalarMappable(plt.Normalize(0.0, 1.0), "viridis")
-        figure.colorbar(scale, ax=axes, label=f"preference for {(names or ['objective 1'])[0]}", shrink=0.8)
+        figure.colorbar(scale, ax=axes, label=f"preference for {names[0]}", shrink=0.8)
         figure.suptitle(f"{name}: each method's front over the data")
         figure.savefig(args.out / "plots" / f"{name}_fronts.png", dpi=100)
         plt.close(figure)
