@@ -32,7 +32,7 @@ import os
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import torch as th
 from torch import nn
@@ -42,13 +42,24 @@ from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPo
 from sb3_prmorl.preferences import clip_preferences, preference_features
 from sb3_prmorl.version import __version__
 
-if TYPE_CHECKING:
-    from sb3_prmorl.prmorl import PRMORL
-
 #: The packages that ``torch.onnx.export`` needs beside torch (the ``onnx`` extra).
 ONNX_PACKAGES = ("onnx", "onnxscript")
 #: The policies whose acting the graph reproduces (MSE and CVAE with z = 0 exactly, Diffusion given its noise).
 EXPORTABLE_POLICIES = (MSEPolicy, CVAEPolicy, DiffusionPolicy)
+
+
+class ExportableModel(Protocol):
+    """
+    What export needs from a model (a :class:`~sb3_prmorl.prmorl.PRMORL`): its policy and the settings that decide
+    how it acts. A protocol, so that this module stands below ``prmorl`` and imports nothing of it.
+    """
+
+    policy: PRMORLPolicy
+    n_objectives: int | None
+    default_bc_weight: float
+    preference_input: str
+    act_within_data_preferences: bool
+    data_preference_range: list[list[float]] | None
 
 
 class ActingGraph(nn.Module):
@@ -119,7 +130,7 @@ def _quiet_exporter() -> Iterator[None]:
         registration.setLevel(level)
 
 
-def example_inputs(model: PRMORL, batch: int = 2) -> dict[str, th.Tensor]:
+def example_inputs(model: ExportableModel, batch: int = 2) -> dict[str, th.Tensor]:
     """
     Inputs of the exported graph, by name, for ``batch`` rows (zero observations, uniform preferences).
 
@@ -138,7 +149,7 @@ def example_inputs(model: PRMORL, batch: int = 2) -> dict[str, th.Tensor]:
     return {name: tensor.to(policy.device) for name, tensor in inputs.items()}
 
 
-def describe_inputs(model: PRMORL) -> str:
+def describe_inputs(model: ExportableModel) -> str:
     """
     The graph's inputs and their shapes in one line, such as ``observation (batch, 17), preference (batch, 2), ...``.
 
@@ -148,7 +159,7 @@ def describe_inputs(model: PRMORL) -> str:
     return ", ".join(f"{name} ({', '.join(shape)})" for name, shape in shapes.items())
 
 
-def export_onnx(model: PRMORL, path: str | os.PathLike[str]) -> Path:
+def export_onnx(model: ExportableModel, path: str | os.PathLike[str]) -> Path:
     """
     Write the model's deterministic acting as an ONNX graph (see the module's docstring for its inputs).
 

@@ -1,10 +1,13 @@
 """The package's modules import one another in one-way layers: no circle, not even through a function-local
-import (which only hides a circle until the function runs)."""
+import (which only hides a circle until the function runs) or an import for type checking only (a circle in the
+type graph: ``export`` types its model with a protocol rather than import ``prmorl``, which imports it)."""
 
 from __future__ import annotations
 
 import ast
 from pathlib import Path
+
+import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "sb3_prmorl"
 
@@ -14,18 +17,11 @@ def _module_name(path: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _is_type_checking_block(node: ast.AST) -> bool:
-    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-
-
 def _imports(tree: ast.AST) -> list[str]:
-    """Every module an import statement names, anywhere in ``tree`` but under ``if TYPE_CHECKING:``."""
+    """Every module an import statement names, anywhere in ``tree`` (``if TYPE_CHECKING:`` blocks included)."""
     found, pending = [], [tree]
     while pending:
         node = pending.pop()
-        if _is_type_checking_block(node):
-            pending.extend(node.orelse)
-            continue
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             found += [node.module, *(f"{node.module}.{alias.name}" for alias in node.names)]
         elif isinstance(node, ast.Import):
@@ -73,10 +69,21 @@ def test_the_package_has_no_import_circle() -> None:
     assert circle is None, "import circle: " + " -> ".join(circle or [])
 
 
-def test_a_circle_through_a_function_local_import_is_found() -> None:
-    code = "def f():\n    from sb3_prmorl.a import x\n"
+@pytest.mark.parametrize(
+    "code",
+    [
+        "def f():\n    from sb3_prmorl.a import x\n",
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from sb3_prmorl.a import x\n",
+    ],
+    ids=["function-local", "type-checking"],
+)
+def test_a_circle_through_a_hidden_import_is_found(code: str) -> None:
     graph = {"sb3_prmorl.b": set(), "sb3_prmorl.a": {"sb3_prmorl.b"}}
     graph["sb3_prmorl.b"] = {name for name in _imports(ast.parse(code)) if name in graph}
     assert find_circle(graph) == ["sb3_prmorl.a", "sb3_prmorl.b", "sb3_prmorl.a"]
-    hidden = "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from sb3_prmorl.a import x\n"
-    assert not {name for name in _imports(ast.parse(hidden)) if name in graph}
+
+
+def test_export_stands_below_prmorl() -> None:
+    graph = import_graph()
+    assert "sb3_prmorl.export" in graph["sb3_prmorl.prmorl"]
+    assert "sb3_prmorl.prmorl" not in graph["sb3_prmorl.export"]
