@@ -473,7 +473,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
         Nothing in the file is run: the pickled attributes are read with a restricted unpickler that resolves only
         what this project saves (numbers, arrays, spaces, schedules, optimiser classes, this package's classes;
-        see :func:`sb3_prmorl.data.safe_pickle.model_global`) and the tensors with ``torch.load(weights_only=True)``.
+        see :func:`sb3_prmorl.safe_pickle.model_global`) and the tensors with ``torch.load(weights_only=True)``.
 
         :param path: the zip file (``.zip`` may be left out), or an open binary file
         :param env: an environment to attach (its spaces are checked)

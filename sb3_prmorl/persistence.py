@@ -3,7 +3,7 @@
 SB3 saves a model as a zip of a ``data`` JSON entry (pickled attributes inside as base64) and ``.pth`` torch
 entries. Before SB3's loader sees a file, :func:`read_model_file` checks that it is a whole zip of this package,
 of the loading class and of a format version it reads, decodes the pickled attributes with the restricted
-unpickler of :mod:`sb3_prmorl.data.safe_pickle` and checks that the torch entries hold only tensors; nothing in
+unpickler of :mod:`sb3_prmorl.safe_pickle` and checks that the torch entries hold only tensors; nothing in
 the file is run.
 """
 
@@ -22,7 +22,7 @@ from typing import Any
 
 import torch as th
 
-from sb3_prmorl.data.safe_pickle import UnsafePickleError, loads_pickle, model_global
+from sb3_prmorl.safe_pickle import UnsafePickleError, loads_pickle, model_global
 
 #: Written into every saved model, so that ``load`` can tell one of our files from any other zip. Versions: 2 added
 #: PRMORL's ``preference_input``, 3 MO-CQL's ``use_bf16`` (each algorithm's ``_upgrade_loaded`` fills older files in).

@@ -22,6 +22,7 @@ from torch.nn import functional as F
 
 from sb3_prmorl.activations import mish
 from sb3_prmorl.diffusion import GaussianDiffusion
+from sb3_prmorl.safe_pickle import load_policy
 
 #: Added to the dataset's state standard deviation before dividing (SPEC).
 OBS_STD_EPS = 1e-3
@@ -301,8 +302,6 @@ class OfflineMOPolicy(BasePolicy):
             files you do not trust**
         :raises ValueError: naming the file and the refused global, or the problem
         """
-        from sb3_prmorl.data.safe_pickle import load_policy
-
         return load_policy(cls, path, device, allow_pickle)
 
     def _build_critic(self, input_dim: int, lr_schedule: Schedule) -> None:

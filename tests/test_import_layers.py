@@ -87,3 +87,10 @@ def test_export_stands_below_prmorl() -> None:
     graph = import_graph()
     assert "sb3_prmorl.export" in graph["sb3_prmorl.prmorl"]
     assert "sb3_prmorl.prmorl" not in graph["sb3_prmorl.export"]
+
+
+def test_the_restricted_unpickler_stands_at_the_ground() -> None:
+    graph = import_graph()
+    assert graph["sb3_prmorl.safe_pickle"] == set()
+    users = {module for module, imported in graph.items() if "sb3_prmorl.safe_pickle" in imported}
+    assert {"sb3_prmorl.data", "sb3_prmorl.policies", "sb3_prmorl.persistence"} <= users

@@ -15,7 +15,7 @@ from sb3_prmorl.data.preference_gaps import (
     in_preference_gaps,
     preference_gap_variant,
 )
-from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_pickle
+from sb3_prmorl.safe_pickle import UnsafePickleError, load_pickle
 
 __all__ = [
     "EMBEDDED_DATASET_NAME",

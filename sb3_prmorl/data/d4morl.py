@@ -23,7 +23,7 @@ import numpy as np
 
 from sb3_prmorl._io import atomic_path
 from sb3_prmorl.data.dataset import DatasetError, MODataset
-from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_pickle
+from sb3_prmorl.safe_pickle import UnsafePickleError, load_pickle
 
 __all__ = ["D4MORL_MAX_EPISODE_STEPS", "env_id_from_d4morl_name", "load_d4morl", "save_d4morl"]
 

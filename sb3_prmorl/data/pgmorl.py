@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch as th
 
-from sb3_prmorl.data.safe_pickle import PGMORL_GLOBALS, load_pickle
+from sb3_prmorl.safe_pickle import PGMORL_GLOBALS, load_pickle
 
 __all__ = ["PGMORLPolicySet", "load_pgmorl_policies"]
 

@@ -26,9 +26,9 @@ from sb3_prmorl.baselines.policies import MOCQLPolicy
 from sb3_prmorl.data.d4morl import load_d4morl
 from sb3_prmorl.data.loading import load_dataset
 from sb3_prmorl.data.pgmorl import load_pgmorl_policies
-from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_policy
 from sb3_prmorl.envs.mujoco_mo import MOHalfCheetahEnv
 from sb3_prmorl.rollout import BatchedMOEnv
+from sb3_prmorl.safe_pickle import UnsafePickleError, load_policy
 from tests._baseline_helpers import make_baseline
 from tests._core_helpers import small_model_file
 from tests._data_helpers import write_policy_folder

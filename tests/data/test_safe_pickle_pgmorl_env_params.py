@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sb3_prmorl.data.safe_pickle import PGMORL_GLOBALS, RunningMeanStd, UnsafePickleError, load_pickle
+from sb3_prmorl.safe_pickle import PGMORL_GLOBALS, RunningMeanStd, UnsafePickleError, load_pickle
 from tests._data_helpers import PGMORL_ROOT, write_running_mean_std_pickle
 
 SHARED = PGMORL_ROOT / "HalfCheetah-v2" / "EP_env_params_0.pkl"

@@ -10,7 +10,7 @@ import pytest
 import torch as th
 
 from sb3_prmorl import PRMORL, MSEPolicy
-from sb3_prmorl.data.safe_pickle import load_policy
+from sb3_prmorl.safe_pickle import load_policy
 from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 from tests._hostile_files import (
     PLANTED_ENV_ID,

@@ -5,7 +5,7 @@ import pickle
 import numpy as np
 
 from sb3_prmorl.bc_weights import BCWeightTable
-from sb3_prmorl.data.safe_pickle import loads_pickle, model_global
+from sb3_prmorl.safe_pickle import loads_pickle, model_global
 
 
 def test_old_module_of_bc_weight_table_resolves():

@@ -7,7 +7,7 @@ import pytest
 import torch as th
 
 from sb3_prmorl import PRMORL, BCWeightTable
-from sb3_prmorl.data.safe_pickle import load_policy
+from sb3_prmorl.safe_pickle import load_policy
 from sb3_prmorl.toy import BASELINE_SETTINGS, small_policy_kwargs, tradeoff_dataset
 from tests._baseline_helpers import make_baseline
 

@@ -8,7 +8,7 @@ import pickle
 import numpy as np
 import pytest
 
-from sb3_prmorl.data.safe_pickle import UnsafePickleError, load_pickle, loads_pickle
+from sb3_prmorl.safe_pickle import UnsafePickleError, load_pickle, loads_pickle
 
 
 class _RunsCommand:
