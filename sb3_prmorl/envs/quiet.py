@@ -1,4 +1,4 @@
-"""Keep MuJoCo's model-compiler deprecation notice out of the terminal while envs are built."""
+"""Keep MuJoCo's model-compiler deprecation notice out of the terminal and out of MUJOCO_LOG.TXT."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ import tempfile
 import threading
 import warnings
 from collections.abc import Iterator
+
+import mujoco
 
 #: Substring of the notice MuJoCo 4 prints for every ``half_cheetah.xml`` it compiles.
 SETTOTALMASS_NOTICE = "'settotalmass' is deprecated"
@@ -25,7 +27,9 @@ def quiet_mujoco_compiler(notice: str = SETTOTALMASS_NOTICE) -> Iterator[None]:
     MuJoCo prints its warnings from C straight to the process's standard error, so the notice cannot be
     filtered with :mod:`warnings` alone: the block's output on file descriptor 2 goes to a temporary file,
     and every line of it except the notice (and the blank line MuJoCo adds after it) is written back to
-    standard error afterwards. Python warnings raised meanwhile are left alone.
+    standard error afterwards. Python warnings raised meanwhile are left alone. MuJoCo also appends each
+    warning to ``MUJOCO_LOG.TXT`` in the working directory (233 kB after one evaluation); that log file is
+    off inside the block, so warnings raised there reach standard error only.
 
     :param notice: a substring identifying the lines to drop
     """
@@ -43,7 +47,7 @@ def quiet_mujoco_compiler(notice: str = SETTOTALMASS_NOTICE) -> Iterator[None]:
             os.dup2(capture.fileno(), stderr_fd)
             _depth += 1
             try:
-                with warnings.catch_warnings():
+                with warnings.catch_warnings(), _no_mujoco_log_file():
                     # A Python-level copy of the notice (should a MuJoCo release route it there) is dropped too.
                     warnings.filterwarnings("ignore", message=f".*{notice}.*")
                     yield
@@ -67,3 +71,21 @@ def quiet_mujoco_compiler(notice: str = SETTOTALMASS_NOTICE) -> Iterator[None]:
         if kept:
             sys.stderr.write("".join(kept))
             sys.stderr.flush()
+
+
+@contextlib.contextmanager
+def _no_mujoco_log_file() -> Iterator[None]:
+    """Turn off MuJoCo's ``MUJOCO_LOG.TXT`` for the block (MuJoCo releases without a log configuration: no change)."""
+    config_class = getattr(mujoco, "MjLogConfig", None)
+    if config_class is None:
+        yield
+        return
+    config = config_class.get()
+    to_file = config.logto_file
+    config.logto_file = False
+    config.set()
+    try:
+        yield
+    finally:
+        config.logto_file = to_file
+        config.set()

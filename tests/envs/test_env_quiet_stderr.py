@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from sb3_prmorl.envs import quiet_mujoco_compiler
+from sb3_prmorl.envs import make_env, quiet_mujoco_compiler
 
 
 def test_only_the_notice_is_dropped(capfd: pytest.CaptureFixture[str]) -> None:
@@ -23,3 +23,10 @@ def test_stderr_restored_after_an_error(capfd: pytest.CaptureFixture[str]) -> No
         raise RuntimeError("boom")
     os.write(2, b"after\n")
     assert "after" in capfd.readouterr().err
+
+
+def test_building_halfcheetah_writes_no_mujoco_log(tmp_path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # MuJoCo 4 warns about half_cheetah.xml's settotalmass at each compilation, and appends it to MUJOCO_LOG.TXT.
+    monkeypatch.chdir(tmp_path)
+    make_env("MO-HalfCheetah-v2").close()
+    assert list(tmp_path.iterdir()) == []
