@@ -8,7 +8,6 @@ evaluation, plotting and the algorithm can all depend on it.
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 import numpy as np
@@ -193,10 +192,11 @@ def resolve_bc_weights(model: Any, preferences: np.ndarray, bc_weight: float | n
 
 def takes_bc_weights(model: Any) -> bool:
     """
-    Whether the model acts with a ``w_bc`` input: its ``predict_batch`` has a ``bc_weights`` parameter (PRMORL's
-    does, the baselines' do not). Read from the method rather than from attributes, which model files saved
-    before the baselines lost theirs still hold.
+    Whether the model acts with a ``w_bc`` input, as its class says by ``takes_bc_weight`` (PRMORL's is true, the
+    baselines' false; a class that does not say takes none). Read from the class, not the instance, whose
+    attributes come from the model file (files saved before the baselines lost their ``w_bc`` attributes still
+    hold them).
 
     :param model: anything with a ``predict_batch`` method
     """
-    return "bc_weights" in inspect.signature(model.predict_batch).parameters
+    return bool(getattr(type(model), "takes_bc_weight", False))

@@ -100,6 +100,8 @@ class PRMORL(OfflineMOAlgorithm):
         "CVAEPolicy": CVAEPolicy,
         "DiffusionPolicy": DiffusionPolicy,
     }
+    #: The networks take the behaviour-cloning weight ``w_bc`` (``predict_batch``'s ``bc_weights``).
+    takes_bc_weight: ClassVar[bool] = True
     policy: PRMORLPolicy
 
     def __init__(

@@ -55,7 +55,8 @@ MAX_BATCH_EPISODES = 2048
 class PreferencePolicy(Protocol):
     """
     What evaluation and adaptation need from a model: the attributes below and a batched, unchecked predict.
-    A model with a ``w_bc`` input (PRMORL) takes ``bc_weights`` (one per row) after ``preferences`` as well.
+    A model whose class says ``takes_bc_weight = True`` (PRMORL) takes ``bc_weights`` (one per row) after
+    ``preferences`` as well; a class that does not say takes none.
     """
 
     n_objectives: int

@@ -15,7 +15,7 @@ Importing this module registers both env ids with Gymnasium.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -138,13 +138,16 @@ for _env_id, _entry_point, _horizon in ((TOY_ENV_ID, ToyMOEnv, TOY_HORIZON), (TR
 
 class ScriptedModel:
     """
-    The protocol evaluation and adaptation rely on (``predict_batch``, ``n_objectives``, ``bc_weight_min``,
-    ``env_id``, ``bc_weights``), with the linear policy ``a = (1 - w_bc)(2 w - 1)``; it records each batch size.
+    The protocol evaluation and adaptation rely on (``predict_batch``, ``takes_bc_weight``, ``n_objectives``,
+    ``bc_weight_min``, ``env_id``, ``bc_weights``), with the linear policy ``a = (1 - w_bc)(2 w - 1)``; it records
+    each batch size.
 
     :param n_objectives: number of objectives
     :param bc_weight_min: the smallest w_bc it was "trained" for
     :param env_id: the env it acts in
     """
+
+    takes_bc_weight: ClassVar[bool] = True
 
     def __init__(self, n_objectives: int = 2, bc_weight_min: float = 0.2, env_id: str | None = TOY_ENV_ID) -> None:
         self.n_objectives = n_objectives

@@ -46,6 +46,8 @@ class BCP(OfflineMOAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[BCPolicy]]] = {"MlpPolicy": BCPolicy}
+    #: No behaviour-cloning weight input (``predict_batch`` takes observations and preferences only).
+    takes_bc_weight: ClassVar[bool] = False
     policy: BCPolicy
 
     def __init__(

@@ -79,6 +79,8 @@ class MOCQL(OfflineMOAlgorithm):
     """
 
     policy_aliases: ClassVar[dict[str, type[MOCQLPolicy]]] = {"MlpPolicy": MOCQLPolicy}
+    #: No behaviour-cloning weight input (``predict_batch`` takes observations and preferences only).
+    takes_bc_weight: ClassVar[bool] = False
     policy: MOCQLPolicy
     actor: TanhGaussianActor
     critic: VectorCritic
