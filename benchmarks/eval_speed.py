@@ -38,6 +38,8 @@ RESULTS = Path(__file__).parent / "results"
 class LinearModel:
     """A fixed random linear policy ``tanh(W [obs, w, w_bc])`` with PRMORL's evaluation interface."""
 
+    takes_bc_weight = True  # acts with w_bc, as PRMORL does
+
     def __init__(self, env_id: str, scale: float, seed: int = 0) -> None:
         env = gym.make(env_id)
         self.env_id = env_id
