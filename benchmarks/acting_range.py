@@ -29,7 +29,7 @@ Usage::
         --models CACHE --out benchmarks/results/bc_weight_sweep
     python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse \\
         --adaptations 'clipped={"ratio_clip": 0.2}' 'iterations6={"n_iterations": 6}' --models CACHE \\
-        --out benchmarks/results/adaptation
+        --out benchmarks/results/adaptation_settings
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ import torch as th
 from core import (
     DATASETS,
     METHODS,
+    RESULTS,
     CellStore,
     Timer,
     add_thread_option,
@@ -216,7 +217,7 @@ def report(args: argparse.Namespace) -> None:
                     values = [c[variant][key] for c in group if c[variant][key] is not None]
                     row.append(f"{format_value(values, scale, 4)} (n={len(values)})")
             lines.append("| " + " | ".join(row) + " |")
-    write_text_atomic(args.out / "acting_range.md", "\n".join(lines) + "\n")
+    write_text_atomic(args.out / "report.md", "\n".join(lines) + "\n")
 
 
 def main() -> None:
@@ -244,7 +245,7 @@ def main() -> None:
         help="also evaluate after model.choose_acting_range has set act_within_data_preferences from its own episodes",
     )
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"))
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/acting_range"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "acting_range")
     parser.add_argument("--allow-dirty", action="store_true")
     parser.add_argument("--report", action="store_true")
     add_thread_option(parser)

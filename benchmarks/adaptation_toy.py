@@ -18,13 +18,12 @@ import statistics
 from pathlib import Path
 
 import numpy as np
-from core import provenance
+from core import RESULTS, provenance
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.adaptation import adapt_bc_weights
 from sb3_prmorl.toy import TOY_ENV_ID, PeakedModel, peak_bc_weight
 
-RESULTS = Path(__file__).parent / "results"
 START = 0.55
 
 
@@ -33,7 +32,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--iterations", type=int, nargs="+", default=[1, 3, 10])
     parser.add_argument("--trajectories", type=int, default=10)
-    parser.add_argument("--out", type=Path, default=RESULTS / "adaptation_toy.json")
+    parser.add_argument("--out", type=Path, default=RESULTS / "toy_checks" / "adaptation_toy.json")
     args = parser.parse_args()
 
     prefs = np.stack([np.linspace(0, 1, 11), 1 - np.linspace(0, 1, 11)], axis=1)

@@ -22,13 +22,11 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import Timer, provenance
+from core import RESULTS, Timer, provenance
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.toy import BASELINE_SETTINGS, preference_sweep, small_policy_kwargs, tradeoff_dataset, tradeoff_rewards
-
-RESULTS = Path(__file__).parent / "results"
 
 
 def methods() -> dict[str, Callable[[Any, int], Any]]:
@@ -73,7 +71,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=2000, help="gradient steps per model")
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 avoids oversubscription)")
-    parser.add_argument("--output", type=Path, default=RESULTS / "baselines_toy.json")
+    parser.add_argument("--output", type=Path, default=RESULTS / "toy_checks" / "baselines_toy.json")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
 

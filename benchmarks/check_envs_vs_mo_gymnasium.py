@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-from core import provenance
+from core import RESULTS, provenance
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.envs import make_env
@@ -39,7 +39,7 @@ def mo_gymnasium_hopper() -> type:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/check_envs_vs_mo_gymnasium.json"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "reference_checks" / "check_envs_vs_mo_gymnasium.json")
     args = parser.parse_args()
     theirs_class = mo_gymnasium_hopper()
     ours, theirs = make_env("MO-Hopper-3obj-v5"), theirs_class()

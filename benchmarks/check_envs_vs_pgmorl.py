@@ -10,7 +10,8 @@ listed as skipped.
 
 Usage::
 
-    python benchmarks/check_envs_vs_pgmorl.py --pgmorl /work/shared/pgmorl [--out benchmarks/results/...json]
+    python benchmarks/check_envs_vs_pgmorl.py --pgmorl /work/shared/pgmorl \
+        [--out benchmarks/results/reference_checks/check_envs_vs_pgmorl.json]
 """
 
 from __future__ import annotations

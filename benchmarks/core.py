@@ -46,6 +46,9 @@ from sb3_prmorl.version import __version__
 
 # --- provenance -----------------------------------------------------------------------------------------------
 
+#: Where the experiments keep their results: one folder per experiment (``benchmarks/results/README.md`` lists them).
+RESULTS = Path(__file__).resolve().parent / "results"
+
 
 def code_version() -> dict[str, Any]:
     """

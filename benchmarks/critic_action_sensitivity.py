@@ -14,7 +14,7 @@ Usage::
 
     python benchmarks/critic_action_sensitivity.py --dataset mosb-halfcheetah-medium --method mse-eta0.1 --seed 0 \\
         --checkpoints 2500 5000 10000 --out benchmarks/results/critic_action_sensitivity
-    python benchmarks/critic_action_sensitivity.py --report  # README.md there: mean +- std over seeds
+    python benchmarks/critic_action_sensitivity.py --report  # report.md there: mean +- std over seeds
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ import torch as th
 from core import (
     DATASETS,
     METHODS,
+    RESULTS,
     Timer,
     add_thread_option,
     format_value,
@@ -130,14 +131,14 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=2048, help="data states probed (fixed by --seed)")
     parser.add_argument("--diffusion-candidates", type=int, default=10, help="actions the Diffusion policy samples")
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/critic_action_sensitivity"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "critic_action_sensitivity")
     parser.add_argument("--allow-dirty", action="store_true", help="run from a tree with uncommitted sb3_prmorl/")
-    parser.add_argument("--report", action="store_true", help="write <out>/README.md from the runs there")
+    parser.add_argument("--report", action="store_true", help="write <out>/report.md from the runs there")
     add_thread_option(parser)
     args = parser.parse_args()
     if args.report:
-        write_text_atomic(args.out / "README.md", report(args.out))
-        print(args.out / "README.md")
+        write_text_atomic(args.out / "report.md", report(args.out))
+        print(args.out / "report.md")
         return
     if args.dataset is None or args.method is None:
         parser.error("--dataset and --method are required unless --report")

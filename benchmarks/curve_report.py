@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from core import DATASETS, METHODS, CellStore, Method, format_value, grid_subset
+from core import DATASETS, METHODS, RESULTS, CellStore, Method, format_value, grid_subset
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.acting_range import beyond_data_range
@@ -30,8 +30,8 @@ from sb3_prmorl.envs import objective_names
 from sb3_prmorl.intervals import aggregate_interval, probability_of_improvement
 from sb3_prmorl.metrics import expected_utility_max, hypervolume
 
-DEFAULT_OUT = Path("benchmarks/results/learning_curves")
-DEFAULT_TABLE = Path("benchmarks/results/d4morl_table.md")
+#: The D4MORL cells (and their preference-gap variants); other experiments pass their own ``--out``.
+DEFAULT_OUT = RESULTS / "d4morl"
 
 
 def load_named_dataset(name: str, args: argparse.Namespace) -> MODataset:
@@ -198,7 +198,7 @@ def mean_std(values: Sequence[float], unit: float = 1.0, digits: int = 3) -> str
 
 
 def report(args: argparse.Namespace) -> None:
-    """Write the summary markdown, the plots and ``d4morl_table.md`` from the cells."""
+    """Write ``<out>/report.md``, the plots and the table (``<out>/table.md`` unless ``--table``) from the cells."""
     cells = CellStore(args.out / "cells").cells()
     datasets = sorted({cell["dataset"] for cell in cells})
     methods = report_methods(cells)
@@ -279,7 +279,7 @@ def report(args: argparse.Namespace) -> None:
         reference = data.reference(loaded[name].n_objectives)
         lines += coverage_lines(name, cells, loaded[name].behaviour_front, behaviour[name], reference)
     lines += interval_lines(cells, behaviour)
-    write_text_atomic(args.out / "learning_curves.md", "\n".join(lines) + "\n")
+    write_text_atomic(args.out / "report.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
     plot_fronts(cells, loaded, args)
@@ -416,12 +416,9 @@ def coverage_lines(
 
 
 def table_path(out: Path, table: Path | None) -> Path:
-    """Where the table goes: the one given, the D4MORL table for the default cells, else beside the cells (so a
-    report of other cells never overwrites the D4MORL table)."""
-    if table is not None:
-        return table
-    # Resolved, so that an absolute or otherwise spelt path to the default cells still names the D4MORL table.
-    return DEFAULT_TABLE if out.resolve() == DEFAULT_OUT.resolve() else out / "table.md"
+    """Where the table goes: the one given, else beside the cells (so a report of other cells never overwrites
+    another experiment's table)."""
+    return out / "table.md" if table is None else table
 
 
 def behaviour_range(dataset: MODataset) -> list[list[float]]:

@@ -19,7 +19,7 @@ import platform
 import sys
 from pathlib import Path
 
-from core import Timer
+from core import RESULTS, Timer
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data.collect import collect_d4morl
@@ -41,7 +41,7 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=2000, help="trajectories per dataset")
     parser.add_argument("--timing-n", type=int, default=1000, help="trajectories of the timed collection (0: skip)")
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache"))
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/datasets.md"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "reference_checks" / "datasets.md")
     args = parser.parse_args()
 
     lines = [

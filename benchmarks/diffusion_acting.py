@@ -39,6 +39,7 @@ import numpy as np
 import torch as th
 from core import (
     DATASETS,
+    RESULTS,
     CellStore,
     Timer,
     add_thread_option,
@@ -185,7 +186,7 @@ def main() -> None:
     parser.add_argument("--candidates", type=int, default=50, help="sampled actions per state when acting")
     parser.add_argument("--episodes", type=int, default=5, help="episodes per preference")
     add_thread_option(parser)
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/diffusion_acting"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "diffusion_acting")
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/diffusion_acting"), help="model files")
     parser.add_argument(
         "--reuse-models", action="store_true", help="evaluate the models already in --cache instead of training anew"

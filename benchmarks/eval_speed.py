@@ -23,7 +23,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch as th
-from core import Timer, provenance
+from core import RESULTS, Timer, provenance
 from speed import synthetic_dataset
 
 import sb3_prmorl.envs  # noqa: F401  (registers the MO-* ids)
@@ -31,8 +31,6 @@ from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.evaluation import evaluate_pareto_front
 from sb3_prmorl.preferences import evaluation_preferences
 from sb3_prmorl.prmorl import PRMORL
-
-RESULTS = Path(__file__).parent / "results"
 
 
 class LinearModel:
@@ -87,7 +85,7 @@ def main() -> None:
         th.set_num_threads(args.threads)
     if args.out is None:
         suffix = "" if args.policy == "linear" else f"_{args.policy}{'_bf16' if args.bf16 else ''}"
-        args.out = RESULTS / f"eval_speed{suffix}.json"
+        args.out = RESULTS / "eval_speed" / f"eval_speed{suffix}.json"
 
     model = LinearModel(args.env, args.weight_scale) if args.policy == "linear" else prmorl_model(args)
     prefs = evaluation_preferences(model.n_objectives)

@@ -23,7 +23,7 @@ A cell records the commit it was created on, and each checkpoint the commit that
 imported, wherever the command runs); a run refuses to run on a library tree with uncommitted changes unless
 ``--allow-dirty`` is given (then the cell says so). ``--report`` rebuilds the markdown summary, the plots (Hv
 against gradient steps and against training wall-clock, mean and std over seeds, with B and the paper's value)
-and ``d4morl_table.md`` (each cell at the largest budget all its seeds reached) from the cells alone
+and ``<out>/table.md`` (each cell at the largest budget all its seeds reached) from the cells alone
 (``benchmarks/curve_report.py``).
 
 Datasets and methods come from the benchmark core's registries (``benchmarks/core.py``): the D4MORL-style sets,
@@ -33,8 +33,8 @@ their gap variants, and the MOSB-style single-preference sets (``mosb-halfcheeta
 A dataset name may carry a preference-gap variant (``halfcheetah-amateur-gapped``, ``...-narrow``;
 :func:`sb3_prmorl.data.preference_gap_variant`): its report adds the EU over the evaluation preferences inside the
 gaps and outside them. ``--preferences N`` and ``--no-adapt`` make a cheaper screening protocol (N evenly spaced
-preferences of the grid; the fixed-w_bc front only); give such cells their own ``--out`` (their table then goes
-to ``<out>/table.md``).
+preferences of the grid; the fixed-w_bc front only); give such cells their own ``--out`` (their report and table
+then go there).
 
 Usage::
 
@@ -42,7 +42,7 @@ Usage::
         --methods mse bcp --seeds 0 1 2 &                          # fills cells; rerun to resume
     python benchmarks/learning_curves.py --report                  # summary, plots and table from the cells
     python benchmarks/learning_curves.py --datasets mosb-halfcheetah-medium --methods mse bcp \\
-        --checkpoints 10000 20000 --out benchmarks/results/mosb_curves --table benchmarks/results/mosb_curves/table.md
+        --checkpoints 10000 20000 --out benchmarks/results/mosb_first_files
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ from core import (
     run_cells,
     utc_now,
 )
-from curve_report import DEFAULT_OUT, DEFAULT_TABLE, load_named_dataset, report, table_path
+from curve_report import DEFAULT_OUT, load_named_dataset, report, table_path
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.data import MODataset
@@ -407,9 +407,7 @@ def main() -> None:
         "whose head is at ADDRESS (host:port, 'auto'; 'local': a Ray started for this run); cells then run whole",
     )
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    parser.add_argument(
-        "--table", type=Path, help=f"the table (default: {DEFAULT_TABLE} for the default --out, else <out>/table.md)"
-    )
+    parser.add_argument("--table", type=Path, help="the table (default: <out>/table.md)")
     parser.add_argument("--cache", type=Path, default=Path("benchmarks/cache/learning_curves"), help="model files")
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"), help="dataset cache")
     parser.add_argument("--allow-dirty", action="store_true", help="run on a library tree with uncommitted changes")

@@ -18,11 +18,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from core import provenance
+from core import RESULTS, provenance
 
 from sb3_prmorl._io import write_text_atomic
-
-RESULTS = Path(__file__).parent / "results"
 
 
 def write_dataset(path: Path, n_trajectories: int, length: int) -> None:
@@ -83,7 +81,7 @@ def main() -> None:
         **json.loads(output.strip().splitlines()[-1]),
     }
     print(json.dumps(result))
-    write_text_atomic(RESULTS / f"memory_{args.policy}.json", json.dumps(result, indent=1) + "\n")
+    write_text_atomic(RESULTS / "memory" / f"memory_{args.policy}.json", json.dumps(result, indent=1) + "\n")
 
 
 if __name__ == "__main__":

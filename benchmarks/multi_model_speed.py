@@ -22,7 +22,7 @@ import statistics
 from pathlib import Path
 
 import torch as th
-from core import Timer, provenance
+from core import RESULTS, Timer, provenance
 from torch import nn
 
 from sb3_prmorl._io import write_text_atomic
@@ -79,7 +79,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--steps", type=int, default=20)
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/multi_model_speed.json"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "multi_model_speed" / "multi_model_speed.json")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
     single, batched = [], []

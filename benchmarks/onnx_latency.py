@@ -13,7 +13,7 @@ the figures mean most on an idle machine.
 
 Usage::
 
-    python benchmarks/onnx_latency.py [--repeats 21] [--out benchmarks/results/onnx_latency.json]
+    python benchmarks/onnx_latency.py [--repeats 21] [--out benchmarks/results/onnx_latency/onnx_latency.json]
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import onnxruntime
 import torch as th
-from core import Timer, code_version, machine_info
+from core import RESULTS, Timer, code_version, machine_info
 
 from sb3_prmorl import PRMORL, load_dataset
 from sb3_prmorl._io import write_text_atomic
@@ -136,7 +136,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=21, help="timed calls of the 505 batch (x10 for one state)")
     parser.add_argument("--policies", nargs="+", choices=POLICIES, default=list(POLICIES))
-    parser.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "onnx_latency.json")
+    parser.add_argument("--out", type=Path, default=RESULTS / "onnx_latency" / "onnx_latency.json")
     args = parser.parse_args()
     th.set_num_threads(1)
     dataset = load_dataset("embedded")

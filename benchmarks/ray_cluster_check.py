@@ -13,7 +13,8 @@ It then runs the same cells one after the other in this process and checks that 
 exactly once, that each killed cell was run again (and the attempt that stored it is not a killed one), and that
 every cell's results (all but ``metadata``: timings, pids) are identical to the serial run's. Finally it stops
 Ray with ``ray stop --force``, which ends every Ray process of this user on this machine (run it where no other Ray
-runs), and writes ``--out`` (default ``benchmarks/results/ray_cluster_check.json``); it exits 1 if a check failed.
+runs), and writes ``--out`` (default ``benchmarks/results/ray_cluster_check/ray_cluster_check.json``); it exits 1
+if a check failed.
 
 Usage::
 
@@ -43,7 +44,7 @@ import ray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from core import METHODS, CellStore, Timer, code_version, run_cells  # noqa: E402
+from core import METHODS, RESULTS, CellStore, Timer, code_version, run_cells  # noqa: E402
 from learning_curves import CellTask, Protocol, train_cell  # noqa: E402
 
 from sb3_prmorl import load_dataset  # noqa: E402
@@ -161,7 +162,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     parser.add_argument("--methods", nargs="+", choices=list(METHODS), default=["bcp", "morvs", "mse"])
     parser.add_argument("--kill-delay", type=float, default=2.0, help="seconds into a cell to kill (default 2)")
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/ray_cluster_check.json"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "ray_cluster_check" / "ray_cluster_check.json")
     args = parser.parse_args()
 
     work = Path(tempfile.mkdtemp(prefix="prmorl_ray_", dir="/tmp"))

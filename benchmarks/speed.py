@@ -10,9 +10,9 @@ launched per step, and their fixed cost (the per-call time of a one-element op, 
 fixed cost times the kernel count bounds what batching several models into one computation could save: batching
 shares the launches, not the arithmetic.
 
-    python benchmarks/speed.py                       # both sizes, all policies, writes benchmarks/results/
+    python benchmarks/speed.py                       # both sizes, all policies, writes benchmarks/results/speed/
     python benchmarks/speed.py --sizes halfcheetah --policies MSEPolicy --repeats 3 --steps 100
-    python benchmarks/speed.py --sizes halfcheetah --profile --output benchmarks/results/speed_profile.json
+    python benchmarks/speed.py --sizes halfcheetah --profile --output benchmarks/results/speed/speed_profile.json
     python benchmarks/speed.py --sizes halfcheetah --policies MOCQL --bf16 --steps 20 --output /tmp/mocql.json
     python benchmarks/speed.py --sizes halfcheetah --compile --output /tmp/speed_compiled.json
 """
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
-from core import Timer, provenance
+from core import RESULTS, Timer, provenance
 from torch.utils.flop_counter import FlopCounterMode
 
 from sb3_prmorl import PRMORL, MODataset
@@ -39,7 +39,6 @@ SIZES = {"hopper": (11, 3), "halfcheetah": (17, 6)}
 POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
 #: Timed only when named: a step costs about 30 PRMORL critic steps.
 BASELINES = ("MOCQL",)
-RESULTS = Path(__file__).parent / "results"
 
 
 def synthetic_dataset(obs_dim: int, act_dim: int, n_transitions: int = 20_000, seed: int = 0) -> MODataset:
@@ -132,7 +131,7 @@ def main() -> None:
     parser.add_argument("--compile", action="store_true", help="compile the update (compile_update=True)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's, 2 here)")
     parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
-    parser.add_argument("--output", type=Path, default=RESULTS / "speed.json")
+    parser.add_argument("--output", type=Path, default=RESULTS / "speed" / "speed.json")
     args = parser.parse_args()
     if args.compile and "MOCQL" in args.policies:
         parser.error("--compile applies to the PRMORL policies, not to MOCQL")

@@ -21,7 +21,8 @@ Usage::
     python benchmarks/time_to_b.py --dataset benchmarks/cache/MO-HalfCheetah-v2_1000_amateur_uniform.h5 \\
         --policy MSEPolicy --threads 2 --seeds 0 1 2
     python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --every 10000 --candidates 10 \\
-        --adapt-candidates 5 --adapt-preferences 21 --compile --out benchmarks/results/time_to_b_diffusion_compiled.json
+        --adapt-candidates 5 --adapt-preferences 21 --compile \
+        --out benchmarks/results/time_to_b/time_to_b_diffusion_compiled.json
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
-from core import Timer, add_thread_option, provenance
+from core import RESULTS, Timer, add_thread_option, provenance
 
 from sb3_prmorl import PRMORL, evaluate_pareto_front, load_dataset
 from sb3_prmorl._io import write_text_atomic
@@ -124,7 +125,7 @@ def main() -> None:
         action="store_true",
         help="compile the update (compile_update=True); its compilation counts as training time",
     )
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/results/time_to_b.json"))
+    parser.add_argument("--out", type=Path, default=RESULTS / "time_to_b" / "time_to_b.json")
     args = parser.parse_args()
     if args.adapt_candidates is not None and args.policy != "DiffusionPolicy":
         parser.error("--adapt-candidates applies to DiffusionPolicy only")

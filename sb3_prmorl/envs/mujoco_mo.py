@@ -19,8 +19,8 @@ physics within the solver tolerance, and slightly faster. ``MO-Ant-v2`` is stepp
 so turning the warm start off would buy it nothing and move it further from the physics PGMORL's policies were
 trained in: there it stays on by default, as in Gymnasium and PGMORL.
 
-Fidelity (``benchmarks/check_envs_vs_pgmorl.py``, ``benchmarks/results/check_envs_vs_pgmorl.json``): rolling
-each PGMORL policy deterministically for one 500-step episode reproduces ``objs.txt`` within 0.35 % / 0.05 %
+Fidelity (``benchmarks/check_envs_vs_pgmorl.py``, ``benchmarks/results/reference_checks/check_envs_vs_pgmorl.json``):
+rolling each PGMORL policy deterministically for one 500-step episode reproduces ``objs.txt`` within 0.35 % / 0.05 %
 (run / energy, mean objective vector over 234 policies) on ``MO-HalfCheetah-v2`` and 2.2 % / 0.6 %
 (174 policies) on ``MO-Swimmer-v2``, with or without the warm start. Hopper, Walker2d and Ant have no PGMORL
 policies here to check against.

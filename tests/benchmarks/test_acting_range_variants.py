@@ -52,7 +52,7 @@ def test_fixed_bc_weights_beside_the_model_as_trained(embedded_dataset, tmp_path
     assert cell["w_bc_1"]["mean_returns"] != cell["w_bc_0.5"]["mean_returns"]
 
     acting_range.report(argparse.Namespace(out=tmp_path))
-    table = (tmp_path / "acting_range.md").read_text()
+    table = (tmp_path / "report.md").read_text()
     assert "| Hv, as trained | Hv, w bc 0.5 | Hv, w bc 1 | EU, as trained |" in table
 
 

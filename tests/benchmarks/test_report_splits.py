@@ -45,10 +45,7 @@ def test_cells_are_counted_by_the_precision_their_machine_trains_in() -> None:
 
 
 def test_a_report_of_other_cells_writes_its_table_beside_them() -> None:
-    assert table_path(Path("benchmarks/results/learning_curves"), None) == Path("benchmarks/results/d4morl_table.md")
-    assert table_path(Path.cwd() / "benchmarks/results/learning_curves", None) == Path(
-        "benchmarks/results/d4morl_table.md"
-    )
+    assert table_path(Path("benchmarks/results/d4morl"), None) == Path("benchmarks/results/d4morl/table.md")
     assert table_path(Path("benchmarks/results/mosb"), None) == Path("benchmarks/results/mosb/table.md")
     assert table_path(Path("benchmarks/results/mosb"), Path("t.md")) == Path("t.md")
 
