@@ -38,6 +38,7 @@ __all__ = [
     "adapt_bc_weights",
     "adapt_gradient",
     "adapt_oracle",
+    "clipped_surrogate",
     "fixed_bc_weights",
     "sample_truncated_normal",
     "truncated_normal_log_prob",
@@ -104,6 +105,24 @@ def _normalised_advantages(utilities: np.ndarray, eps: float = 1e-8) -> np.ndarr
     """Utilities minus their per-row mean (the baseline), over their per-row std: unit scale at any return size."""
     centred = utilities - utilities.mean(axis=1, keepdims=True)
     return centred / (utilities.std(axis=1, keepdims=True) + eps)
+
+
+def clipped_surrogate(ratio: th.Tensor, advantages: th.Tensor, ratio_clip: float | None) -> th.Tensor:
+    """
+    The surrogate of each draw that Algorithm 2 ascends: ``rho A``, or with ``ratio_clip`` PPO's pessimistic
+    ``min(rho A, clip(rho, 1 - ratio_clip, 1 + ratio_clip) A)``. A draw whose probability has already risen beyond
+    ``1 + ratio_clip`` for a positive advantage, or fallen below ``1 - ratio_clip`` for a negative one, gains nothing
+    from moving further (its gradient is zero); one that moved the other way keeps the whole ``rho A``.
+
+    :param ratio: importance ratios ``p(w_bc) / p_old(w_bc)``
+    :param advantages: advantages, broadcastable against ``ratio``
+    :param ratio_clip: ``eps``, or ``None`` for no clip
+    :return: the broadcast shape
+    """
+    surrogate = ratio * advantages
+    if ratio_clip is None:
+        return surrogate
+    return th.minimum(surrogate, ratio.clamp(1.0 - ratio_clip, 1.0 + ratio_clip) * advantages)
 
 
 # --- settings ---------------------------------------------------------------------------------------------
@@ -382,13 +401,8 @@ def adapt_gradient(
 
         for _ in range(settings.n_updates):
             log_prob = truncated_normal_log_prob(draws, mean[:, None], log_std.exp()[:, None], low, high)
-            ratio = th.exp(log_prob - old_log_prob)
+            surrogate = clipped_surrogate(th.exp(log_prob - old_log_prob), advantages, settings.ratio_clip)
             # Summed over preferences so each preference's gradient does not shrink with their number.
-            surrogate = ratio * advantages
-            if settings.ratio_clip is not None:
-                # PPO's pessimistic clip: no gain from moving a draw's probability beyond 1 +- ratio_clip.
-                clipped = ratio.clamp(1.0 - settings.ratio_clip, 1.0 + settings.ratio_clip) * advantages
-                surrogate = th.minimum(surrogate, clipped)
             loss = -surrogate.mean(dim=1).sum()
             optimizer.zero_grad()
             loss.backward()
