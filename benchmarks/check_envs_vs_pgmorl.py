@@ -21,7 +21,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-from core import Timer
+from core import Timer, provenance
 
 from sb3_prmorl.data.pgmorl import load_pgmorl_policies
 from sb3_prmorl.envs import make_env
@@ -91,7 +91,7 @@ def main() -> None:
             )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(results, indent=2))
+        args.out.write_text(json.dumps({**provenance(), "results": results}, indent=2))
 
 
 if __name__ == "__main__":

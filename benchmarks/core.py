@@ -1,7 +1,8 @@
 """
 The benchmark core: what the experiments in ``benchmarks/`` share, so that each experiment is a thin definition.
 
-- :func:`provenance` stamps a result with its command, commit, clean or dirty tree, machine, load and UTC time;
+- :func:`provenance` stamps a result with its command, commit, clean or dirty tree, machine, load and UTC time
+  (every JSON under :data:`RESULTS` carries it, :func:`stamped_commits` reads it);
   :func:`require_clean_tree` refuses to measure an uncommitted library.
 - :class:`CellStore` keeps one JSON file per cell, written atomically (resumable: a cell is read back and
   continued), or exclusively (:meth:`CellStore.create`, for writers that may race).
@@ -108,6 +109,37 @@ def provenance() -> dict[str, Any]:
         "load_average": os.getloadavg()[0],
         "started_utc": utc_now(),
     }
+
+
+def retroactive_provenance(path: Path) -> dict[str, Any]:
+    """
+    The stamp of a result stored before results carried one: the last commit that added or changed the file's
+    content (``git log``, followed through renames), marked ``"stamped_from": "git log"`` because it is the commit
+    that stored the result, which need not be the code that measured it.
+
+    :raises ValueError: where git knows no commit that stored ``path``
+    """
+    stored = subprocess.run(
+        ["git", "log", "--follow", "--diff-filter=AM", "--format=%H", "-1", "--", path.name],
+        cwd=path.parent, capture_output=True, text=True, timeout=60,
+    ).stdout.strip()  # fmt: skip
+    if not stored:
+        raise ValueError(f"{path}: no commit stored it (is it committed?)")
+    return {"code": {"commit": stored, "library_changes": None, "stamped_from": "git log"}}
+
+
+def stamped_commits(record: Any) -> list[str]:
+    """
+    The commits that a stored result's stamps name: its own (:func:`provenance` at the top level), else those of
+    each of its runs where a file gathers runs stamped one by one (``time_to_b.py``); empty where it carries none.
+    """
+    if isinstance(record, dict):
+        if isinstance(record.get("code"), dict) and record["code"].get("commit"):
+            return [record["code"]["commit"]]
+        runs = record.get("runs")
+        if isinstance(runs, list) and runs and all(stamped_commits(run) for run in runs):
+            return [commit for run in runs for commit in stamped_commits(run)]
+    return []
 
 
 def utc_now() -> str:

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from core import DATASETS, METHODS, RESULTS, CellStore, Method, format_value, grid_subset
+from core import DATASETS, METHODS, RESULTS, CellStore, Method, format_value, grid_subset, provenance
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.acting_range import beyond_data_range
@@ -83,12 +83,13 @@ class DataSummary:
         """Write the summary as JSON (floats in full: the report made from it equals the one made from the data)."""
         record = {key: getattr(self, key) for key in self.__dataclass_fields__}
         record = {key: value.tolist() if isinstance(value, np.ndarray) else value for key, value in record.items()}
-        write_text_atomic(path, json.dumps(record, indent=1) + "\n")
+        write_text_atomic(path, json.dumps({**provenance(), **record}, indent=1) + "\n")
 
     @classmethod
     def read(cls, path: Path) -> DataSummary:
-        """Read a summary written by :meth:`write`."""
+        """Read a summary written by :meth:`write` (its provenance stamp aside)."""
         record = json.loads(path.read_text(encoding="utf-8"))
+        record = {key: record[key] for key in cls.__dataclass_fields__}
         for key in ("behaviour_front", "trajectory_returns"):
             record[key] = np.asarray(record[key], dtype=np.float64)
         return cls(**record)

@@ -21,9 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shlex
 import statistics
-import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -32,7 +30,7 @@ from typing import Any
 import numpy as np
 import onnxruntime
 import torch as th
-from core import RESULTS, Timer, code_version, machine_info
+from core import RESULTS, Timer, provenance
 
 from sb3_prmorl import PRMORL, load_dataset
 from sb3_prmorl._io import write_text_atomic
@@ -144,9 +142,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         results = [row for policy in args.policies for row in measure(policy, dataset, args.repeats, Path(folder))]
     report = {
-        "command": shlex.join(["python", *sys.argv]),
-        "code": code_version(),
-        "machine": machine_info(),
+        **provenance(),
         "onnxruntime": onnxruntime.__version__,
         "threads": {"torch": th.get_num_threads(), "onnxruntime": 1},
         "load_average": {"before": load_before, "after": os.getloadavg()},

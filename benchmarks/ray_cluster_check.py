@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import secrets
 import shlex
 import shutil
@@ -44,7 +43,7 @@ import ray
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from core import METHODS, RESULTS, CellStore, Timer, code_version, run_cells  # noqa: E402
+from core import METHODS, RESULTS, CellStore, Timer, provenance, run_cells  # noqa: E402
 from learning_curves import CellTask, Protocol, train_cell  # noqa: E402
 
 from sb3_prmorl import load_dataset  # noqa: E402
@@ -191,7 +190,7 @@ def main() -> None:
     stores: list[str] = []
     cluster_store, serial_store = CellStore(work / "cluster"), CellStore(work / "serial")
     report: dict[str, Any] = {
-        "command": shlex.join(["python", *sys.argv]),
+        **provenance(),
         "cluster_commands": [shlex.join(["ray", *command[1:]]) for command in commands],
         "cells": [task.name for task in tasks],
     }
@@ -250,9 +249,8 @@ def main() -> None:
         every_cell_stored_once=sorted(stores) == sorted(report["cells"]) and all(c["complete"] for c in cells.values()),
         all_identical_to_serial=all(cell["identical_to_serial"] for cell in cells.values()),
         results=cells,
-        machine={"node": platform.node(), "cpus": os.cpu_count(), "load_average_end": list(os.getloadavg())},
+        load_average_end=list(os.getloadavg()),
         ray=ray.__version__,
-        code=code_version(),
         finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     )
     write_text_atomic(args.out, json.dumps(report, indent=1))
