@@ -43,7 +43,9 @@ html_static_path = ["_static"]
 # --- API reference --------------------------------------------------------------------------------------------
 autosummary_generate = True
 autodoc_member_order = "bysource"
-autodoc_typehints = "description"
+# In the signature: "description" would take a class's parameter types from its attribute annotations (SB3's
+# ``env: VecEnv``), not from ``__init__``.
+autodoc_typehints = "signature"
 # Each name is documented once, in the module that defines it: packages re-export names in __all__, which
 # autodoc would otherwise document a second time there.
 autodoc_default_options = {"members": True, "show-inheritance": True, "ignore-module-all": True}
@@ -121,8 +123,10 @@ def _resolve(app, env, node, contnode):
     if node.get("refdomain") != "py":
         return None
     target = node["reftarget"]
-    if target.startswith("<"):
-        return contnode  # a default value's repr (``<function <lambda>>``) in a signature, not a name
+    if target.startswith("<") or "[" in target:
+        # Not a name: a default value's repr (``<function <lambda>>``) in a signature, or a piece of an annotation
+        # that Sphinx split badly (``dict[str`` of ``ClassVar[dict[str, Any]]``).
+        return contnode
     obj = _find(target, node.get("py:module"), node.get("py:class"))
     if obj is None:
         # A short name of a class documented elsewhere (``OfflineMOAlgorithm.save`` in a module that does not import
