@@ -327,7 +327,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
 
         :param total_timesteps: number of gradient (critic) steps
         :param callback: SB3 callback(s), called once per gradient step
-        :param log_interval: gradient steps between two dumps of the logger (0: never)
+        :param log_interval: gradient steps between two dumps of the logger, plus one at the end (0: never)
         :param tb_log_name: name of the tensorboard run
         :param reset_num_timesteps: start counting from 0 (and restart the learning-rate schedule)
         :param progress_bar: show a progress bar (tqdm and rich)
@@ -347,6 +347,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
                 break
             if log_interval > 0 and self.num_timesteps % log_interval == 0:
                 self._dump_logs()
+        if log_interval > 0 and self.num_timesteps % log_interval != 0:
+            self._dump_logs()  # the last steps get their row too, so a budget under log_interval is not left unlogged
         callback.on_training_end()
         return self
 
