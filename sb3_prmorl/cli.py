@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -17,15 +20,52 @@ from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.export import describe_inputs
 from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
 from sb3_prmorl.paper import PAPER_SETTINGS
+from sb3_prmorl.policies import DiffusionPolicy
 from sb3_prmorl.preferences import evaluation_preferences
 from sb3_prmorl.prmorl import PRMORL
 from sb3_prmorl.threads import configure_torch_threads
 
 POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}
+#: Candidate actions per state that the Diffusion policy samples in the command line's evaluations and while it
+#: adapts w_bc. Fewer than the model's own 50 keep ``train --policy diffusion --evaluate`` to minutes on a
+#: laptop; 10 hold HalfCheetah's Hv (README, "How many candidates the Diffusion policy needs when acting").
+EVALUATION_CANDIDATES = 10
+ADAPTATION_CANDIDATES = 5
 
 
 class CommandError(Exception):
     """A bad argument or input, reported as one line without a traceback."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser that reports a bad argument as one line on stderr (exit code 2), without the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``PROG: error: MESSAGE`` and exit with code 2."""
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _number(kind: Callable[[str], float], name: str, accept: Callable[[float], bool]) -> Callable[[str], float]:
+    """An argparse type: ``kind(text)`` where ``accept`` takes it, else an error naming ``name`` and the text."""
+
+    def parse(text: str) -> float:
+        try:
+            value = kind(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and accept(value)):
+            raise argparse.ArgumentTypeError(f"invalid {name} value: {text!r}")
+        return value
+
+    return parse
+
+
+positive_int = _number(int, "positive int", lambda value: value > 0)
+at_least_two = _number(int, "int >= 2", lambda value: value >= 2)
+non_negative_int = _number(int, "non-negative int", lambda value: value >= 0)
+positive_float = _number(float, "positive float", lambda value: value > 0)
+non_negative_float = _number(float, "non-negative float", lambda value: value >= 0)
+unit_float = _number(float, "float in [0, 1]", lambda value: 0 <= value <= 1)
 
 
 def _policy_name(value: str) -> str:
@@ -42,11 +82,68 @@ def _load_model(path: str, dataset: MODataset | None = None) -> PRMORL:
         raise CommandError(str(error)) from error
 
 
-def _load_dataset(source: str) -> MODataset:
+def _load_dataset(source: str, env_id: str | None = None) -> MODataset:
     try:
-        return load_dataset(source)
+        return load_dataset(source, env_id=env_id)
     except (FileNotFoundError, DatasetError, ValueError) as error:
         raise CommandError(str(error)) from error
+
+
+def _require_registered(env_id: str) -> None:
+    """Refuse an env id that Gymnasium does not know (after this package registers its own)."""
+    import gymnasium
+
+    from sb3_prmorl.envs import MO_ENV_SPECS, register_envs
+
+    register_envs()
+    if env_id not in gymnasium.registry:
+        raise CommandError(
+            f"unknown env id {env_id!r}: Gymnasium has no such id (this package registers {', '.join(MO_ENV_SPECS)})"
+        )
+
+
+def _check_env(env_id: str, observation_shape: tuple[int, ...], action_shape: tuple[int, ...], owner: str) -> None:
+    """
+    Refuse an env that is not registered or whose observation or action shape differs from the data's.
+
+    :param env_id: the Gymnasium id to act in
+    :param observation_shape: the shape of one observation of the data or the model
+    :param action_shape: the shape of one action
+    :param owner: what the shapes belong to, for the message ("dataset", "model")
+    """
+    from sb3_prmorl.envs import make_env
+
+    _require_registered(env_id)
+    env = make_env(env_id)
+    try:
+        spaces = {"observation": env.observation_space.shape, "action": env.action_space.shape}
+    finally:
+        env.close()
+    for kind, shape in (("observation", tuple(observation_shape)), ("action", tuple(action_shape))):
+        if spaces[kind] != shape:
+            raise CommandError(
+                f"env {env_id} has {kind} shape {spaces[kind]} but the {owner}'s {kind}s have shape {shape}"
+            )
+
+
+def _check_model_env(model: PRMORL, env_id: str) -> None:
+    """:func:`_check_env` against a loaded model's spaces."""
+    assert model.observation_space.shape is not None and model.action_space.shape is not None
+    _check_env(env_id, model.observation_space.shape, model.action_space.shape, "model")
+
+
+@contextmanager
+def _action_candidates(model: PRMORL, count: int) -> Iterator[None]:
+    """Let a Diffusion policy sample ``count`` candidate actions per state inside the block (others: no change)."""
+    if not isinstance(model.policy, DiffusionPolicy):
+        yield
+        return
+    own = model.n_action_candidates
+    model.n_action_candidates = count
+    try:
+        yield
+    finally:
+        model.n_action_candidates = own
 
 
 def format_table(rows: Sequence[tuple[str, float, float, float | None]]) -> str:
@@ -80,42 +177,48 @@ def _evaluate_and_report(
     preferences = evaluation_preferences(model.n_objectives, args.divisions)
     rows = []
     bc_weight = args.bc_weight
-    if args.adapt != "none" and bc_weight is None:
-        fixed = evaluate_pareto_front(
-            model,
-            args.env,
-            preferences,
-            n_episodes=args.episodes,
-            seed=args.seed,
-            max_steps=args.max_steps,
-            progress_bar=args.progress,
-        )
+    adapting = args.adapt != "none" and bc_weight is None
+    if isinstance(model.policy, DiffusionPolicy):
+        print(_candidates_note(model, args.diffusion_candidates, args.diffusion_adapt_candidates if adapting else None))
+    if adapting:
+        with _action_candidates(model, args.diffusion_candidates):
+            fixed = evaluate_pareto_front(
+                model,
+                args.env,
+                preferences,
+                n_episodes=args.episodes,
+                seed=args.seed,
+                max_steps=args.max_steps,
+                progress_bar=args.progress,
+            )
         rows.append(
             (f"{label}, w_bc={model.default_bc_weight:g}", fixed.hypervolume, fixed.sparsity, fixed.expected_utility)
         )
         started = time.perf_counter()
-        model.adapt_weight(
+        with _action_candidates(model, args.diffusion_adapt_candidates):
+            model.adapt_weight(
+                args.env,
+                preferences,
+                method=args.adapt,
+                seed=args.seed + 1,
+                max_steps=args.max_steps,
+                progress_bar=args.progress,
+            )
+        print(f"adapted w_bc at {len(preferences)} preferences ({args.adapt}) in {time.perf_counter() - started:.1f} s")
+    with _action_candidates(model, args.diffusion_candidates):
+        if args.choose_acting_range:
+            _choose_acting_range(model, args, preferences)
+        result = evaluate_pareto_front(
+            model,
             args.env,
             preferences,
-            method=args.adapt,
-            seed=args.seed + 1,
+            n_episodes=args.episodes,
+            bc_weight=bc_weight,
+            seed=args.seed,
             max_steps=args.max_steps,
             progress_bar=args.progress,
         )
-        print(f"adapted w_bc at {len(preferences)} preferences ({args.adapt}) in {time.perf_counter() - started:.1f} s")
-    if args.choose_acting_range:
-        _choose_acting_range(model, args, preferences)
-    result = evaluate_pareto_front(
-        model,
-        args.env,
-        preferences,
-        n_episodes=args.episodes,
-        bc_weight=bc_weight,
-        seed=args.seed,
-        max_steps=args.max_steps,
-        progress_bar=args.progress,
-    )
-    suffix = "adapted w_bc" if args.adapt != "none" and bc_weight is None else f"w_bc={result.bc_weights[0]:g}"
+    suffix = "adapted w_bc" if adapting else f"w_bc={result.bc_weights[0]:g}"
     rows.append((f"{label}, {suffix}", result.hypervolume, result.sparsity, result.expected_utility))
     if dataset is not None and dataset.n_objectives == model.n_objectives:
         rows.append(behaviour_row(dataset, result.ref_point))
@@ -136,7 +239,15 @@ def cmd_train(args: argparse.Namespace) -> None:
     """Train PRMORL on a dataset; optionally evaluate the front."""
     from stable_baselines3.common.logger import configure
 
-    dataset = _load_dataset(args.dataset)
+    if args.env is not None:
+        _require_registered(args.env)  # before the loader, which may read the env's dt from the id
+    dataset = _load_dataset(args.dataset, env_id=args.env)
+    if args.evaluate:
+        args.env = args.env or dataset.env_id
+        if args.env is None:
+            raise CommandError("the dataset names no env id: pass --env to evaluate")
+    if args.env is not None:
+        _check_env(args.env, dataset.observation_space.shape, dataset.action_space.shape, "dataset")
     output = Path(args.output)
     settings = dict(PAPER_SETTINGS) if args.paper_settings else {}
     # An explicit flag wins over the paper's setting; left out, each takes the policy's default.
@@ -167,9 +278,6 @@ def cmd_train(args: argparse.Namespace) -> None:
     model.save(output / "model.zip")
     print(f"trained in {elapsed:.1f} s ({args.steps / elapsed:.1f} steps/s); wrote {output / 'model.zip'}")
     if args.evaluate:
-        args.env = args.env or dataset.env_id
-        if args.env is None:
-            raise CommandError("the dataset names no env id: pass --env to evaluate")
         _evaluate_and_report(model, args, output, dataset, args.policy)
         model.save(output / "model.zip")  # now with the adapted weights
 
@@ -177,10 +285,11 @@ def cmd_train(args: argparse.Namespace) -> None:
 def cmd_evaluate(args: argparse.Namespace) -> None:
     """Evaluate a saved model over the preference grid."""
     model = _load_model(args.model)
-    dataset = _load_dataset(args.dataset) if args.dataset else None
     args.env = args.env or model.env_id
     if args.env is None:
         raise CommandError("the model knows no env id: pass --env")
+    _check_model_env(model, args.env)
+    dataset = _load_dataset(args.dataset, env_id=args.env) if args.dataset else None
     _evaluate_and_report(model, args, Path(args.output) if args.output else None, dataset, Path(args.model).stem)
 
 
@@ -208,25 +317,38 @@ def cmd_adapt(args: argparse.Namespace) -> None:
     env = args.env or model.env_id
     if env is None:
         raise CommandError("the model knows no env id: pass --env")
+    _check_model_env(model, env)
     assert model.n_objectives is not None
     preferences = evaluation_preferences(model.n_objectives, args.divisions)
     gradient = {"n_iterations": args.iterations, "n_trajectories": args.trajectories}
-    weights = model.adapt_weight(
-        env,
-        preferences,
-        method=args.method,
-        seed=args.seed,
-        max_steps=args.max_steps,
-        progress_bar=args.progress,
-        **(gradient if args.method == "gradient" else {}),
-    )
-    if args.choose_acting_range:
-        _choose_acting_range(model, args, preferences)
+    if isinstance(model.policy, DiffusionPolicy):
+        print(_candidates_note(model, None, args.diffusion_candidates))
+    with _action_candidates(model, args.diffusion_candidates):
+        weights = model.adapt_weight(
+            env,
+            preferences,
+            method=args.method,
+            seed=args.seed,
+            max_steps=args.max_steps,
+            progress_bar=args.progress,
+            **(gradient if args.method == "gradient" else {}),
+        )
+        if args.choose_acting_range:
+            _choose_acting_range(model, args, preferences)
     output = args.output or args.model
     model.save(output)
     print(
         f"adapted w_bc at {len(weights)} preferences: min {weights.min():.3f}, mean {weights.mean():.3f}, "
         f"max {weights.max():.3f}; wrote {output}"
+    )
+
+
+def _candidates_note(model: PRMORL, evaluating: int | None, adapting: int | None) -> str:
+    """One line on the Diffusion policy's candidate counts in this command and what they cost."""
+    parts = [f"{count} to {task}" for count, task in ((evaluating, "evaluate"), (adapting, "adapt w_bc")) if count]
+    return (
+        f"diffusion: candidate actions per state {', '.join(parts)}; the model's own count is "
+        f"{model.n_action_candidates}, and acting costs about in proportion to the count"
     )
 
 
@@ -256,7 +378,9 @@ def cmd_collect(args: argparse.Namespace) -> None:
 
 def cmd_info(args: argparse.Namespace) -> None:
     """Print a dataset's summary."""
-    dataset = _load_dataset(args.dataset)
+    if args.env is not None:
+        _require_registered(args.env)
+    dataset = _load_dataset(args.dataset, env_id=args.env)
     summary = dataset.summary()
     ref = np.zeros(dataset.n_objectives)
     summary["behaviour_front_hypervolume"] = hypervolume(dataset.trajectory_returns(), ref)
@@ -277,23 +401,42 @@ def cmd_plot(args: argparse.Namespace) -> None:
 def _add_threads_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--threads",
-        type=int,
+        type=positive_int,
         help="torch threads (default: OMP_NUM_THREADS if set, else the CPUs that the load average leaves free)",
     )
 
 
 def _add_evaluation_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", help="Gymnasium env id (default: the model's or dataset's)")
-    parser.add_argument("--episodes", type=int, default=5, help="episodes per preference (default 5)")
-    parser.add_argument("--divisions", type=int, help="preference lattice divisions (default: 101 points for 2 obj.)")
-    parser.add_argument("--bc-weight", type=float, help="a fixed w_bc for every preference (skips adaptation)")
+    parser.add_argument("--episodes", type=positive_int, default=5, help="episodes per preference (default 5)")
+    parser.add_argument(
+        "--divisions", type=positive_int, help="preference lattice divisions (default: 101 points for 2 obj.)"
+    )
+    parser.add_argument(
+        "--bc-weight", type=unit_float, help="a fixed w_bc in [0, 1] for every preference (skips adaptation)"
+    )
     parser.add_argument(
         "--adapt",
         choices=["gradient", "oracle", "none"],
         default="gradient",
         help="adapt w_bc per preference before evaluating (default: gradient, Algorithm 2)",
     )
-    parser.add_argument("--max-steps", type=int, help="cut episodes after this many steps (default: the env's)")
+    parser.add_argument(
+        "--max-steps", type=positive_int, help="cut episodes after this many steps (default: the env's)"
+    )
+    parser.add_argument(
+        "--diffusion-candidates",
+        type=positive_int,
+        default=EVALUATION_CANDIDATES,
+        help=f"candidate actions per state of the Diffusion policy in the evaluation (default {EVALUATION_CANDIDATES}; "
+        "the model keeps its own count, 50 unless set)",
+    )
+    parser.add_argument(
+        "--diffusion-adapt-candidates",
+        type=positive_int,
+        default=ADAPTATION_CANDIDATES,
+        help=f"the same while adapting w_bc (default {ADAPTATION_CANDIDATES})",
+    )
     _add_acting_range_argument(parser)
 
 
@@ -308,7 +451,7 @@ def _add_acting_range_argument(parser: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
-    parser = argparse.ArgumentParser(prog="sb3-prmorl", description=__doc__)
+    parser = OneLineParser(prog="sb3-prmorl", description=__doc__)
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide progress bars")
     parser.add_argument("--debug", action="store_true", help="show an error's full traceback, not one line")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -316,13 +459,13 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train PRMORL on a dataset")
     train.add_argument("--dataset", default="embedded", help="dataset file, minari:<id>, or 'embedded' (default)")
     train.add_argument("--policy", type=_policy_name, default="MSEPolicy", help="mse, cvae or diffusion")
-    train.add_argument("--steps", type=int, default=6000, help="gradient steps (default 6000)")
-    train.add_argument("--batch-size", type=int, default=256)
-    train.add_argument("--theta", type=float, default=0.0, help="PrefID threshold (default 0)")
-    train.add_argument("--bc-scale", type=float, help="eta (default: the policy's D4MORL value)")
-    train.add_argument("--learning-rate", type=float, help="Adam rate (default: the policy's, e.g. MSE 3e-4)")
+    train.add_argument("--steps", type=positive_int, default=6000, help="gradient steps (default 6000)")
+    train.add_argument("--batch-size", type=positive_int, default=256)
+    train.add_argument("--theta", type=non_negative_float, default=0.0, help="PrefID threshold (default 0)")
+    train.add_argument("--bc-scale", type=non_negative_float, help="eta (default: the policy's D4MORL value)")
+    train.add_argument("--learning-rate", type=positive_float, help="Adam rate (default: the policy's, e.g. MSE 3e-4)")
     train.add_argument(
-        "--policy-delay", type=int, help="critic updates per actor update (default: the policy's, MSE 1)"
+        "--policy-delay", type=positive_int, help="critic updates per actor update (default: the policy's, MSE 1)"
     )
     train.add_argument(
         "--paper-settings",
@@ -341,10 +484,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="compile the update with torch.compile (compile_update=True): Diffusion about 1.2x faster on a CPU, "
         "after a one-off compilation of about 30 s",
     )
-    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--seed", type=non_negative_int, default=0)
     train.add_argument("--device", default="auto")
-    train.add_argument("--log-interval", type=int, default=1000)
-    train.add_argument("--verbose", type=int, default=0)
+    train.add_argument(
+        "--log-interval",
+        type=non_negative_int,
+        default=1000,
+        help="steps between rows of progress.csv, and one at the end (0: none)",
+    )
+    train.add_argument("--verbose", type=non_negative_int, default=0)
     train.add_argument("--output", default="runs/prmorl", help="folder for model.zip, progress.csv, front.json/png")
     train.add_argument("--evaluate", action="store_true", help="evaluate the front after training")
     _add_evaluation_arguments(train)
@@ -354,7 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate = commands.add_parser("evaluate", help="evaluate a saved model's Pareto front")
     evaluate.add_argument("model", help="model .zip")
     evaluate.add_argument("--dataset", help="dataset for the behaviour column B and the plot background")
-    evaluate.add_argument("--seed", type=int, default=0)
+    evaluate.add_argument("--seed", type=non_negative_int, default=0)
     evaluate.add_argument("--output", help="folder for front.json and front.png")
     _add_evaluation_arguments(evaluate)
     _add_threads_argument(evaluate)
@@ -364,11 +512,17 @@ def build_parser() -> argparse.ArgumentParser:
     adapt.add_argument("model", help="model .zip")
     adapt.add_argument("--env")
     adapt.add_argument("--method", choices=["gradient", "oracle"], default="gradient")
-    adapt.add_argument("--iterations", type=int, default=3, help="iterations N of the gradient method")
-    adapt.add_argument("--trajectories", type=int, default=10, help="trajectories K per preference (gradient)")
-    adapt.add_argument("--divisions", type=int)
-    adapt.add_argument("--max-steps", type=int)
-    adapt.add_argument("--seed", type=int, default=0)
+    adapt.add_argument("--iterations", type=positive_int, default=3, help="iterations N of the gradient method")
+    adapt.add_argument("--trajectories", type=at_least_two, default=10, help="trajectories K per preference (gradient)")
+    adapt.add_argument("--divisions", type=positive_int)
+    adapt.add_argument("--max-steps", type=positive_int)
+    adapt.add_argument("--seed", type=non_negative_int, default=0)
+    adapt.add_argument(
+        "--diffusion-candidates",
+        type=positive_int,
+        default=ADAPTATION_CANDIDATES,
+        help=f"candidate actions per state of the Diffusion policy while adapting (default {ADAPTATION_CANDIDATES})",
+    )
     adapt.add_argument("--output", help="where to save the adapted model (default: overwrite MODEL)")
     _add_acting_range_argument(adapt)
     _add_threads_argument(adapt)
@@ -383,14 +537,15 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--env", default="MO-HalfCheetah-v2")
     collect.add_argument("--pgmorl", required=True, help="folder of EP_policy_*.pt, EP_env_params_*.pkl, objs.txt")
     collect.add_argument("--quality", choices=["expert", "amateur"], default="expert")
-    collect.add_argument("--n-trajectories", type=int, default=1000)
-    collect.add_argument("--seed", type=int, default=0)
+    collect.add_argument("--n-trajectories", type=positive_int, default=1000)
+    collect.add_argument("--seed", type=non_negative_int, default=0)
     collect.add_argument("--output", required=True, help="the .h5 file to write")
     _add_threads_argument(collect)
     collect.set_defaults(func=cmd_collect)
 
     info = commands.add_parser("info", help="summarise a dataset")
     info.add_argument("dataset", nargs="?", default="embedded")
+    info.add_argument("--env", help="the env the data belong to (a D4RL-style file that names none needs it for dt)")
     info.set_defaults(func=cmd_info)
 
     plot = commands.add_parser("plot", help="plot a front.json over a dataset's trajectory returns")

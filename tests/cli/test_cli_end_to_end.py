@@ -7,24 +7,12 @@ import sys
 import numpy as np
 import pytest
 
-from sb3_prmorl import PRMORL, MODataset
+from sb3_prmorl import PRMORL
 from sb3_prmorl.cli import CommandError, main
-from sb3_prmorl.data.hdf5 import save_dataset
 from sb3_prmorl.evaluation import ParetoFrontResult
-from sb3_prmorl.rollout import run_episodes
 
 FAST = ["--max-steps", "15", "--divisions", "3", "--episodes", "1"]
 HAS_MATPLOTLIB = importlib.util.find_spec("matplotlib") is not None
-
-
-@pytest.fixture(scope="module")
-def dataset_file(tmp_path_factory):
-    rng = np.random.default_rng(0)
-    batch = run_episodes(
-        "MO-HalfCheetah-v2", lambda o, i: rng.uniform(-1, 1, (len(o), 6)), seeds=range(6), max_steps=15, record=True
-    )
-    dataset = MODataset.from_trajectories(batch.trajectories, env_id="MO-HalfCheetah-v2")
-    return str(save_dataset(dataset, tmp_path_factory.mktemp("data") / "tiny.h5"))
 
 
 def test_train_evaluate_adapt_plot(dataset_file, tmp_path, capsys):
