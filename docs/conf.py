@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import shutil
 import sys
 import types
 from pathlib import Path
@@ -172,6 +173,12 @@ def _write_cli_help(app) -> None:
             path.write_text(text)
 
 
+def _clear_generated(app) -> None:
+    """Remove the API stubs of earlier builds, so that a module dropped from the reference leaves no orphan page."""
+    shutil.rmtree(Path(app.srcdir) / "api" / "generated", ignore_errors=True)
+
+
 def setup(app):
     app.connect("missing-reference", _resolve)
+    app.connect("builder-inited", _clear_generated, priority=100)  # before autosummary writes the stubs (500)
     app.connect("builder-inited", _write_cli_help)
