@@ -282,6 +282,8 @@ class Method:
     :param paper: train with the paper's settings for this regulariser and data
         (:func:`sb3_prmorl.paper_settings`)
     :param base: the method's column in the paper's tables
+    :param library_defaults: train with the library's own defaults on every dataset, the settings it chooses from
+        the data included (:mod:`sb3_prmorl.settings_from_data`), instead of the benchmark's MOSB settings
     """
 
     label: str
@@ -290,6 +292,7 @@ class Method:
     base: str
     kwargs: dict[str, Any] = field(default_factory=dict)
     paper: bool = False
+    library_defaults: bool = False
 
     @property
     def is_prmorl(self) -> bool:
@@ -304,6 +307,16 @@ def _prmorl(label: str, policy: str, base: str, **kwargs: Any) -> Method:
 #: Method name -> :class:`Method`. Variants are the base method's name with a suffix.
 METHODS: dict[str, Method] = {
     "mse": _prmorl("PRMORL MSE", "MSEPolicy", "mse"),
+    # What a user gets from PRMORL(policy, env, dataset=...): on MOSB data the settings chosen from the data, where
+    # the other variants take the paper's MOSB theta and eta.
+    **{
+        f"{base}-defaults": Method(f"PRMORL {name}, library defaults", PRMORL, policy, base, library_defaults=True)
+        for base, name, policy in (
+            ("mse", "MSE", "MSEPolicy"),
+            ("cvae", "CVAE", "CVAEPolicy"),
+            ("diffusion", "Diffusion", "DiffusionPolicy"),
+        )
+    },
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),
@@ -477,11 +490,12 @@ class BenchmarkData:
 
     def model_kwargs(self, method: Method) -> dict[str, Any]:
         """
-        The method's constructor arguments on this data: the paper's settings for a ``paper`` variant, otherwise
-        the library's defaults, which on single-preference data train at every preference (theta 1, the only
-        way to leave the data's one preference) with the paper's eta; then the variant's own arguments.
+        The method's constructor arguments on this data: the paper's settings for a ``paper`` variant, nothing for
+        a ``library_defaults`` one (the library chooses from the data), otherwise the library's defaults with, on
+        single-preference data, the paper's MOSB settings (theta 1, the paper's eta); then the variant's own
+        arguments.
         """
-        if not method.is_prmorl:
+        if not method.is_prmorl or method.library_defaults:
             return dict(method.kwargs)
         if method.paper:
             kwargs = paper_settings(method.policy, self.paper_data)

@@ -76,7 +76,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of target networks
     :param gamma: discount factor
-    :param theta: PrefID threshold of the buffer's ``P(w | tau)``
+    :param theta: PrefID threshold of the buffer's ``P(w | tau)``; ``None`` leaves it to a subclass to choose
+        from the data before the buffer is built
     :param use_dataset_preferences: sample around the dataset's stored behaviour preferences instead of the
         ``R(tau) / ||R(tau)||_1`` estimate
     :param use_bf16: run the network passes under bfloat16 autocast where a subclass wraps them in
@@ -104,7 +105,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
-        theta: float = 0.0,
+        theta: float | None = 0.0,
         use_dataset_preferences: bool = False,
         use_bf16: bool | None = False,
         policy_kwargs: dict[str, Any] | None = None,
@@ -137,7 +138,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             sde_support=False,
             supported_action_spaces=(spaces.Box,),
         )
-        if theta < 0:
+        if theta is not None and theta < 0:
             raise ValueError(f"theta must be >= 0, got {theta}")
         self.theta = theta
         self.use_dataset_preferences = use_dataset_preferences

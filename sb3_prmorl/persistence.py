@@ -25,8 +25,9 @@ import torch as th
 from sb3_prmorl.safe_pickle import UnsafePickleError, loads_pickle, model_global
 
 #: Written into every saved model, so that ``load`` can tell one of our files from any other zip. Versions: 2 added
-#: PRMORL's ``preference_input``, 3 MO-CQL's ``use_bf16`` (each algorithm's ``_upgrade_loaded`` fills older files in).
-MODEL_FORMAT_VERSION = 3
+#: PRMORL's ``preference_input``, 3 MO-CQL's ``use_bf16``, 4 PRMORL's settings chosen from the data (each algorithm's
+#: ``_upgrade_loaded`` fills older files in).
+MODEL_FORMAT_VERSION = 4
 
 
 def read_model_file(

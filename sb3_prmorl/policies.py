@@ -363,8 +363,13 @@ class PRMORLPolicy(OfflineMOPolicy):
 
     #: How the target actor follows the actor: "polyak" (every step, rate tau) or "ema" (Diffusion-QL's schedule).
     actor_target_update: ClassVar[str] = "polyak"
-    #: The default behaviour-cloning scale eta on D4MORL (SPEC).
+    #: The default behaviour-cloning scale eta on D4MORL (SPEC), used on multi-preference data.
     default_bc_scale: ClassVar[float]
+    #: eta on single-preference data (:mod:`sb3_prmorl.settings_from_data`); the CVAE and Diffusion value, for a
+    #: policy class that sets none.
+    single_preference_bc_scale: ClassVar[float] = 1.0
+    #: Actor settings on single-preference data, unless given in ``policy_kwargs["actor_kwargs"]``.
+    single_preference_actor_kwargs: ClassVar[dict[str, Any]] = {}
     #: The default gradient-norm clip (SPEC).
     default_max_grad_norm: ClassVar[float] = 100.0
     #: The default Adam learning rate of actor and critic (the paper's 3e-4).
@@ -404,6 +409,10 @@ class MSEPolicy(PRMORLPolicy):
 
     actor_class = MSEActor
     default_bc_scale = 50.0
+    # Single-preference data, one seed each: eta 0.5 kept the expected utility above BC(P)'s where eta 0.1 halved it
+    # (MOSB HalfCheetah medium, 20 trajectories, 3k steps: 2.39 D / EU 3,972 against 2.30 D / 2,060, BC(P) 1.32 D /
+    # 3,846), and held where eta 0.1 collapsed (held-out PGMORL policy: 1.16 D against 0.006 D).
+    single_preference_bc_scale = 0.5
     # An actor update at every critic step: equal Hv and EU at 10k steps on HalfCheetah and Swimmer amateur data (3
     # seeds each), ahead early, and 10% more EU on held-out data (README, "Where this differs").
     default_policy_delay = 1
@@ -431,6 +440,8 @@ class CVAEPolicy(PRMORLPolicy):
 
     actor_class = CVAEActor
     default_bc_scale = 200.0
+    # Without the latent clip the CVAE policy falls over on MOSB Walker2d medium (0.029e7 against 0.507e7, 3 seeds).
+    single_preference_actor_kwargs: ClassVar[dict[str, Any]] = {"clip_posterior_latents": True}
 
 
 class DiffusionPolicy(PRMORLPolicy):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -21,6 +22,9 @@ from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preference_features
+from sb3_prmorl.settings_from_data import choose_settings
+
+logger = logging.getLogger(__name__)
 
 
 class PRMORL(OfflineMOAlgorithm):
@@ -51,9 +55,12 @@ class PRMORL(OfflineMOAlgorithm):
     :param tau: Polyak rate of the target networks
     :param gamma: discount factor (0.995 suits 500-step episodes)
     :param theta: PrefID filtering threshold of ``P(w | tau)``: 0 trains each transition at its trajectory's
-        behaviour preference only, >= 0.5 at any preference
-    :param bc_scale: the behaviour-cloning scale eta; ``None`` takes the policy's D4MORL default
-        (Diffusion 100, CVAE 200, MSE 50)
+        behaviour preference only, >= 0.5 at any preference. ``None`` (the default) chooses it from the data
+        (:mod:`sb3_prmorl.settings_from_data`): 1 on single-preference data, 0 on multi-preference data
+    :param bc_scale: the behaviour-cloning scale eta. ``None`` (the default) chooses it from the data: the
+        policy's ``single_preference_bc_scale`` on single-preference data, its D4MORL ``default_bc_scale``
+        (Diffusion 100, CVAE 200, MSE 50) on multi-preference data. The choice of either is logged in one line
+        (``logging`` at INFO, and printed with ``verbose >= 1``) and kept in :attr:`settings_from_data`
     :param bc_weight_min: w_bc is drawn from ``U(bc_weight_min, 1)`` in training and adapted within that range
     :param default_bc_weight: the w_bc that ``predict`` uses before :meth:`adapt_weight` has been called
     :param preference_input: how the networks see the preference and w_bc: ``"separate"`` feeds ``(w, w_bc)``,
@@ -114,7 +121,7 @@ class PRMORL(OfflineMOAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
-        theta: float = 0.0,
+        theta: float | None = None,
         bc_scale: float | None = None,
         bc_weight_min: float = DEFAULT_BC_WEIGHT_MIN,
         default_bc_weight: float = 0.5,
@@ -144,9 +151,6 @@ class PRMORL(OfflineMOAlgorithm):
             learning_rate = policy_class.default_learning_rate
         if policy_delay is None:
             policy_delay = policy_class.default_policy_delay
-        if act_within_data_preferences is None:
-            # With theta > 0 the networks train beyond the data's preferences, and clipping would undo that.
-            act_within_data_preferences = policy_class.default_act_within_data_preferences and theta == 0.0
         super().__init__(
             policy,
             env,
@@ -187,7 +191,12 @@ class PRMORL(OfflineMOAlgorithm):
         self.ema_decay = ema_decay
         self.ema_start = ema_start
         self.ema_every = ema_every
+        #: ``None`` until theta is known (given, or chosen from the data): see :meth:`_choose_settings_from_data`.
         self.act_within_data_preferences = act_within_data_preferences
+        #: What :meth:`_choose_settings_from_data` chose from the training data and why
+        #: (:meth:`~sb3_prmorl.settings_from_data.SettingsFromData.to_dict`), or ``None`` before any data.
+        self.settings_from_data: dict[str, Any] | None = None
+        self._resolve_act_within_data_preferences()
         self.compile_update = compile_update
         # Built at the first compiled update; never saved (a compiled function is tied to this process).
         self._compiled_losses: tuple[Callable[..., Any], Callable[..., Any]] | None = None
@@ -221,7 +230,53 @@ class PRMORL(OfflineMOAlgorithm):
     def _buffer_kwargs(self) -> dict[str, Any]:
         return {"bc_weight_min": self.bc_weight_min}
 
+    def _setup_model(self) -> None:
+        # The CVAE's latent clip is an actor setting, so the data choose before the networks are built.
+        if self.dataset is not None:
+            self._choose_settings_from_data()
+        super()._setup_model()
+
+    def _choose_settings_from_data(self) -> None:
+        """
+        Fill in theta, eta and actor settings left to the data (``None``), from the first data the model is given;
+        a model keeps its choice after (in its file too), whatever data it is given later.
+        """
+        if self.settings_from_data is not None:
+            return
+        assert self.dataset is not None
+        actor_kwargs = dict(self.policy_kwargs.get("actor_kwargs", {}))
+        choice = choose_settings(
+            self.dataset.trajectory_returns(),
+            multi_preference_bc_scale=self.policy_class.default_bc_scale,
+            single_preference_bc_scale=self.policy_class.single_preference_bc_scale,
+            single_preference_actor_kwargs=self.policy_class.single_preference_actor_kwargs,
+            theta=self.theta,
+            bc_scale=self.bc_scale,
+            actor_kwargs=actor_kwargs,
+        )
+        self.theta, self.bc_scale = choice.theta, choice.bc_scale
+        if choice.actor_kwargs:
+            self.policy_kwargs = {**self.policy_kwargs, "actor_kwargs": {**actor_kwargs, **choice.actor_kwargs}}
+        self.settings_from_data = choice.to_dict()
+        self._resolve_act_within_data_preferences()
+        logger.info("PRMORL settings from the data: %s", choice.summary())
+        if self.verbose >= 1:
+            print(f"PRMORL settings from the data: {choice.summary()}")
+
+    def _resolve_act_within_data_preferences(self) -> None:
+        # With theta > 0 the networks train beyond the data's preferences, and clipping would undo that.
+        if self.act_within_data_preferences is None and self.theta is not None:
+            self.act_within_data_preferences = self.policy_class.default_act_within_data_preferences and (
+                self.theta == 0.0
+            )
+
     def _build_buffer(self) -> None:
+        if self.settings_from_data is None:
+            self._choose_settings_from_data()
+            # A model built before it saw data (set_dataset) has its actor already: it follows the choice.
+            for name, value in (self.settings_from_data or {}).get("actor_kwargs", {}).items():
+                setattr(self.policy.actor, name, value)
+                setattr(self.policy.actor_target, name, value)
         super()._build_buffer()
         anchors = self.replay_buffer.trajectory_preferences
         self.data_preference_range = [anchors.min(dim=0).values.tolist(), anchors.max(dim=0).values.tolist()]
@@ -528,6 +583,12 @@ class PRMORL(OfflineMOAlgorithm):
         # Format 1 predates preference_input: those models were trained on the paper's w_hat.
         if format_version < 2:
             self.preference_input = "augmented"
+        # Format 3 predates settings chosen from the data: its None eta meant the policy's D4MORL default.
+        if format_version < 4 and self.bc_scale is None:
+            self.bc_scale = self.policy_class.default_bc_scale
+        # Files older than act_within_data_preferences (format 1 and early format 2) acted at the target preference.
+        if format_version < 4 and self.act_within_data_preferences is None:
+            self.act_within_data_preferences = False
 
     def _excluded_save_params(self) -> list[str]:
         return [

@@ -15,6 +15,23 @@ from measurement_report import REPORTS, report_text
 #: rebuilt without the data (the others' reports need data that the repository cannot make again bit for bit).
 CURVE_EXPERIMENTS = ("d4morl", "mosb_d4rl_return", "mosb_policy_files")
 
+#: The stored models evaluated again (``acting_range.py``), each folder with its own cells.
+ACTING_RANGE_EXPERIMENTS = (
+    "acting_range", "acting_range_chosen", "acting_range_full", "adaptation_settings", "bc_weight_sweep",
+    "bc_weight_sweep_diffusion", "bc_weight_sweep_diffusion_1candidate", "diffusion_gap/candidates1",
+    "diffusion_gap/candidates5", "diffusion_gap/candidates50",
+)  # fmt: skip
+
+
+def rebuild(script: str, experiment: str, tmp_path, *options: str):
+    """The folder of ``experiment`` rebuilt in ``tmp_path`` (its name kept: a report names its folder) by
+    ``script --report``; an empty data cache, where the script takes one, shows that no data are read."""
+    out = tmp_path / experiment
+    shutil.copytree(RESULTS / experiment, out, ignore=shutil.ignore_patterns("*.md", "plots"))
+    command = [sys.executable, str(RESULTS.parent / script), "--report", "--out", str(out), *options]
+    subprocess.run(command, check=True, capture_output=True, timeout=600)
+    return out
+
 
 @pytest.mark.parametrize("experiment", sorted(REPORTS))
 def test_a_measurement_report_is_rebuilt_from_its_files(experiment: str) -> None:
@@ -24,11 +41,19 @@ def test_a_measurement_report_is_rebuilt_from_its_files(experiment: str) -> None
 @pytest.mark.slow
 @pytest.mark.parametrize("experiment", CURVE_EXPERIMENTS)
 def test_a_learning_curve_report_is_rebuilt_from_its_cells(experiment: str, tmp_path) -> None:
-    # The report names its folder, so the copy keeps the name; an empty data cache proves no data are read.
-    out = tmp_path / experiment
-    for part in ("cells", "data"):
-        shutil.copytree(RESULTS / experiment / part, out / part)
-    command = [sys.executable, str(RESULTS.parent / "learning_curves.py"), "--report", "--out", str(out)]
-    subprocess.run([*command, "--cache-data", str(tmp_path / "no-data")], check=True, capture_output=True, timeout=600)
+    out = rebuild("learning_curves.py", experiment, tmp_path, "--cache-data", str(tmp_path / "no-data"))
     for name in ("report.md", "table.md"):
         assert (out / name).read_text(encoding="utf-8") == (RESULTS / experiment / name).read_text(encoding="utf-8")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("experiment", ACTING_RANGE_EXPERIMENTS)
+def test_a_re_evaluation_report_is_rebuilt_from_its_cells(experiment: str, tmp_path) -> None:
+    out = rebuild("acting_range.py", experiment, tmp_path, "--cache-data", str(tmp_path / "no-data"))
+    assert (out / "report.md").read_text(encoding="utf-8") == (RESULTS / experiment / "report.md").read_text("utf-8")
+
+
+def test_the_critic_sensitivity_report_is_rebuilt_from_its_runs(tmp_path) -> None:
+    out = rebuild("critic_action_sensitivity.py", "critic_action_sensitivity", tmp_path)
+    expected = (RESULTS / "critic_action_sensitivity" / "report.md").read_text(encoding="utf-8")
+    assert (out / "report.md").read_text(encoding="utf-8") == expected

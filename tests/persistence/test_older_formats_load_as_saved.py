@@ -112,12 +112,6 @@ def test_format_3_keeps_its_eta_on_single_preference_data(
     _assert_keeps_saved_settings(loaded)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="format 1 predates act_within_data_preferences (its models acted at the target preference), but "
-    "_upgrade_loaded does not fill it in, so a Diffusion model trained at theta 0 starts clipping its preferences "
-    "once given data",
-)
 def test_format_1_diffusion_acts_at_the_target_preference(tmp_path: Path) -> None:
     _saved_model(tmp_path / "model.zip", "DiffusionPolicy", act_within_data_preferences=False)
     old = _as_format(tmp_path / "model.zip", 1, tmp_path / "format1.zip")

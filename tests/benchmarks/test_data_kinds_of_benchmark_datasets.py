@@ -1,0 +1,32 @@
+"""The data-chosen settings tell the benchmark tables' datasets apart: every MOSB set is single-preference data,
+every D4MORL set (the gapped and narrow ones included) multi-preference data, from the committed data summaries."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sb3_prmorl.settings_from_data import data_kind
+
+RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
+SUMMARIES = {path.stem: path for path in sorted(RESULTS.glob("**/data/*.json"))}
+
+
+def test_the_summaries_cover_both_tables() -> None:
+    assert {name for name in SUMMARIES if name.startswith("mosb-")} >= {
+        "mosb-halfcheetah-medium",
+        "mosb-halfcheetah-medium-replay",
+        "mosb-hopper-medium",
+        "mosb-walker2d-medium",
+    }
+    assert {"halfcheetah-amateur", "halfcheetah-expert", "swimmer-amateur", "swimmer-expert"} <= set(SUMMARIES)
+
+
+@pytest.mark.parametrize("name", sorted(SUMMARIES))
+def test_each_dataset_gets_its_kind(name: str) -> None:
+    returns = np.asarray(json.loads(SUMMARIES[name].read_text())["trajectory_returns"])
+    expected = "single-preference" if name.startswith("mosb-") else "multi-preference"
+    assert data_kind(returns)[0] == expected
