@@ -134,3 +134,31 @@ def write_policy_folder(
         policies.append({"state": state, "mean": mean, "var": var})
     np.savetxt(folder / "objs.txt", rng.uniform(1, 10, size=(n_policies, 2)), delimiter=",", fmt="%.6f")
     return policies
+
+
+def save_rollout_d4rl(
+    path: Path,
+    rows: dict[str, np.ndarray],
+    env_id: str,
+    with_next_observations: bool = True,
+    with_next_qpos: bool = False,
+) -> Path:
+    """
+    Write recorded env steps as a D4RL-style file: ``rows`` holds ``obs``, ``act``, ``rew``, ``term``, ``trunc``,
+    ``qpos``, ``qvel``, ``next_obs`` and (for ``with_next_qpos``) ``nqpos``, one row per step.
+    """
+    from sb3_prmorl.data.d4rl import save_d4rl
+
+    return save_d4rl(
+        path,
+        observations=rows["obs"],
+        actions=rows["act"],
+        rewards=rows["rew"],
+        terminals=rows["term"],
+        timeouts=rows["trunc"],
+        qpos=rows["qpos"],
+        qvel=rows["qvel"],
+        next_observations=rows["next_obs"] if with_next_observations else None,
+        next_qpos=rows["nqpos"] if with_next_qpos else None,
+        env_id=env_id,
+    )

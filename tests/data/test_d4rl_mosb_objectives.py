@@ -6,7 +6,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from sb3_prmorl.data.d4rl import ENV_DT, env_dt, load_d4rl, save_d4rl
+from sb3_prmorl.data.d4rl import ENV_DT, env_dt, load_d4rl
+from tests._data_helpers import save_rollout_d4rl
 
 
 def _rollout(n_steps: int = 30, seed: int = 0) -> dict[str, np.ndarray]:
@@ -36,19 +37,7 @@ def _rollout(n_steps: int = 30, seed: int = 0) -> dict[str, np.ndarray]:
 
 
 def _save(path, rows, with_next_observations=True, with_next_qpos=False):
-    return save_d4rl(
-        path,
-        observations=rows["obs"],
-        actions=rows["act"],
-        rewards=rows["rew"],
-        terminals=rows["term"],
-        timeouts=rows["trunc"],
-        qpos=rows["qpos"],
-        qvel=rows["qvel"],
-        next_observations=rows["next_obs"] if with_next_observations else None,
-        next_qpos=rows["nqpos"] if with_next_qpos else None,
-        env_id="HalfCheetah-v5",
-    )
+    return save_rollout_d4rl(path, rows, "HalfCheetah-v5", with_next_observations, with_next_qpos)
 
 
 def test_speed_objective_matches_x_velocity(tmp_path):

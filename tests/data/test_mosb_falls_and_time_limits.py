@@ -10,8 +10,9 @@ import numpy as np
 import torch as th
 
 from sb3_prmorl import PRMORL
-from sb3_prmorl.data.d4rl import load_d4rl, save_d4rl
+from sb3_prmorl.data.d4rl import load_d4rl
 from sb3_prmorl.toy import small_policy_kwargs
+from tests._data_helpers import save_rollout_d4rl
 
 GAMMA = 0.9
 #: The time limit of the second episode, shorter than the first episode's fall.
@@ -45,18 +46,7 @@ def _fall_then_cut(tmp_path):
     assert fall["term"][-1] and not fall["trunc"][-1] and len(fall["obs"]) > LIMIT, "the first episode must fall"
     assert cut["trunc"][-1] and not cut["term"][-1] and len(cut["obs"]) == LIMIT, "the second must be cut"
     rows = {key: np.array(fall[key] + cut[key]) for key in fall}
-    path = save_d4rl(
-        tmp_path / "hopper.hdf5",
-        observations=rows["obs"],
-        actions=rows["act"],
-        rewards=rows["rew"],
-        terminals=rows["term"],
-        timeouts=rows["trunc"],
-        qpos=rows["qpos"],
-        qvel=rows["qvel"],
-        next_observations=rows["next_obs"],
-        env_id="Hopper-v5",
-    )
+    path = save_rollout_d4rl(tmp_path / "hopper.hdf5", rows, "Hopper-v5")
     return load_d4rl(path), len(fall["obs"])
 
 
