@@ -12,6 +12,7 @@ from sb3_prmorl.data.hdf5 import FORMAT_NAME, attr_text, load_hdf5, open_hdf5
 from sb3_prmorl.data.minari import load_minari
 
 __all__ = [
+    "EMBEDDED_DATASETS",
     "EMBEDDED_DATASET_FILE",
     "EMBEDDED_DATASET_NAME",
     "detect_format",
@@ -20,29 +21,57 @@ __all__ = [
     "load_dataset",
 ]
 
-#: The name that :func:`load_dataset` accepts for the dataset shipped inside the package (besides "embedded").
+#: The name that :func:`load_dataset` accepts for the D4MORL-style dataset shipped inside the package (besides
+#: "embedded").
 EMBEDDED_DATASET_NAME = "MO-HalfCheetah-v2-amateur-embedded"
 #: Its file in ``sb3_prmorl/resources/``.
 EMBEDDED_DATASET_FILE = "MO-HalfCheetah-v2_amateur_uniform_embedded.h5"
+#: The datasets shipped inside the package, by the name ``load_dataset("embedded:<name>")`` takes, and their files
+#: in ``sb3_prmorl/resources/`` (``benchmarks/make_embedded_dataset.py`` makes them again):
+#:
+#: - ``d4morl-halfcheetah-amateur`` (also plain ``"embedded"``): 250 amateur ``MO-HalfCheetah-v2`` trajectories of
+#:   200 steps collected with the PGMORL policies, many behaviour preferences (the tests and quick examples);
+#: - ``mosb-halfcheetah-medium``: 20 ``MOSB-HalfCheetah-v5`` episodes of 1,000 steps rolled out from one SAC
+#:   agent at D4RL's medium return, a single behaviour preference (the main job: where imitation is not enough).
+EMBEDDED_DATASETS: dict[str, str] = {
+    "d4morl-halfcheetah-amateur": EMBEDDED_DATASET_FILE,
+    "mosb-halfcheetah-medium": "MOSB-HalfCheetah-v5_medium_embedded.h5",
+}
+_EMBEDDED_ALIASES = {"embedded": "d4morl-halfcheetah-amateur", EMBEDDED_DATASET_NAME: "d4morl-halfcheetah-amateur"}
 
 _PICKLE_SUFFIXES = (".pkl", ".pickle")
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
-def embedded_dataset_path() -> Path:
+def embedded_dataset_path(name: str = "d4morl-halfcheetah-amateur") -> Path:
     """
-    The file of the embedded default dataset (``MO-HalfCheetah-v2`` amateur, a few hundred trajectories
-    collected with :func:`sb3_prmorl.data.collect.collect_d4morl`; its provenance is in the file).
+    The file of a dataset shipped inside the package (its provenance is in the file).
 
+    :param name: one of :data:`EMBEDDED_DATASETS`
+    :raises ValueError: for an unknown name
     :raises FileNotFoundError: if the package was installed without its resources
     """
-    path = Path(__file__).resolve().parent.parent / "resources" / EMBEDDED_DATASET_FILE
+    if name not in EMBEDDED_DATASETS:
+        raise ValueError(f"no embedded dataset {name!r}; there are {sorted(EMBEDDED_DATASETS)}")
+    path = Path(__file__).resolve().parent.parent / "resources" / EMBEDDED_DATASETS[name]
     if not path.is_file():
         raise FileNotFoundError(
             f"the embedded dataset {path} is missing; reinstall sb3-prmorl with its package data, or regenerate it "
             f"with benchmarks/make_embedded_dataset.py"
         )
     return path
+
+
+def _embedded_name(text: str) -> str | None:
+    """The embedded dataset a source names ("embedded", "embedded:<name>" or the old full name), else ``None``."""
+    if text in _EMBEDDED_ALIASES:
+        return _EMBEDDED_ALIASES[text]
+    if text.startswith("embedded:"):
+        name = text[len("embedded:") :]
+        if name not in EMBEDDED_DATASETS:
+            raise DatasetError(f"{text}: no such embedded dataset; there are {sorted(EMBEDDED_DATASETS)}")
+        return name
+    return None
 
 
 def detect_format(path: str | os.PathLike[str]) -> str:
@@ -107,16 +136,18 @@ def load_dataset(
     Load and validate a dataset from any supported source.
 
     :param source: a file path (this project's ``.h5``, a D4RL-style HDF5, a D4MORL ``.pkl``; the format is
-        detected from the content), ``"minari:<dataset id>"`` (the local Minari store), or ``"embedded"`` /
-        :data:`EMBEDDED_DATASET_NAME` (the default shipped inside the package)
+        detected from the content), ``"minari:<dataset id>"`` (the local Minari store), or
+        ``"embedded:<name>"`` (a dataset shipped inside the package, :data:`EMBEDDED_DATASETS`; ``"embedded"`` and
+        :data:`EMBEDDED_DATASET_NAME` name the D4MORL-style one)
     :param env_id: the environment the data belong to; ``None`` takes the one the source records
     :param n_objectives: the number of objectives expected; ``None`` asks the environment when it is
         registered (a vector-reward env's ``reward_space``)
     :raises DatasetError: naming the source, the key and the problem
     """
     text = os.fspath(source)
-    if text in ("embedded", EMBEDDED_DATASET_NAME):
-        path: str | os.PathLike[str] = embedded_dataset_path()
+    embedded = _embedded_name(text)
+    if embedded is not None:
+        path: str | os.PathLike[str] = embedded_dataset_path(embedded)
         kind = FORMAT_NAME
     elif text.startswith("minari:"):
         path, kind = text[len("minari:") :], "minari"
