@@ -10,20 +10,31 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 
+from sb3_prmorl.baselines.bcp import BCP
 from sb3_prmorl.data.dataset import DatasetError, MODataset
 from sb3_prmorl.data.loading import load_dataset
+from sb3_prmorl.envs import objective_names
 from sb3_prmorl.evaluation import ParetoFrontResult, evaluate_pareto_front
 from sb3_prmorl.export import describe_inputs
 from sb3_prmorl.metrics import hypervolume, pareto_front, sparsity
 from sb3_prmorl.paper import PAPER_SETTINGS
+from sb3_prmorl.plotting import plot_fronts
 from sb3_prmorl.policies import DiffusionPolicy
 from sb3_prmorl.preferences import evaluation_preferences
 from sb3_prmorl.prmorl import PRMORL
+from sb3_prmorl.settings_from_data import SettingsFromData
 from sb3_prmorl.threads import configure_torch_threads
+
+#: The main job's data: single-preference data where imitation is not enough.
+MAIN_JOB_DATASET = "embedded:mosb-halfcheetah-medium"
+#: The main job's budget of gradient steps.
+MAIN_JOB_STEPS = 3000
+#: Baselines ``train --baseline`` trains beside PRMORL, by name.
+BASELINES = {"bcp": ("BC(P)", BCP)}
 
 POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}
 #: Candidate actions per state that the Diffusion policy samples in the command line's evaluations and while it
@@ -167,8 +178,12 @@ def _evaluate_and_report(
     output: Path | None,
     dataset: MODataset | None,
     label: str,
+    baselines: dict[str, Any] | None = None,
 ) -> ParetoFrontResult:
-    """Adapt (if asked), evaluate, print the Hv/Sp/EU table and write the JSON and the plot."""
+    """
+    Adapt (if asked), evaluate, print the Hv/Sp/EU table and write the JSON and the plot; ``baselines`` (label to
+    model) are evaluated the same way, and their fronts join the table and the plot.
+    """
     assert model.n_objectives is not None
     if args.max_steps is None and dataset is not None and dataset.metadata.get("max_steps"):
         # Compare like with like: the behaviour front B holds returns of episodes cut at this length.
@@ -220,19 +235,59 @@ def _evaluate_and_report(
         )
     suffix = "adapted w_bc" if adapting else f"w_bc={result.bc_weights[0]:g}"
     rows.append((f"{label}, {suffix}", result.hypervolume, result.sparsity, result.expected_utility))
+    fronts = {f"PRMORL ({label}, {suffix})": result}
+    for name, baseline in (baselines or {}).items():
+        fronts[name] = evaluate_pareto_front(
+            baseline,
+            args.env,
+            preferences,
+            n_episodes=args.episodes,
+            seed=args.seed,
+            max_steps=args.max_steps,
+            progress_bar=args.progress,
+        )
+        rows.append((name, fronts[name].hypervolume, fronts[name].sparsity, fronts[name].expected_utility))
     if dataset is not None and dataset.n_objectives == model.n_objectives:
         rows.append(behaviour_row(dataset, result.ref_point))
+        if baselines:
+            _print_against_data(rows[-1][1], {name: front.hypervolume for name, front in fronts.items()})
     print(format_table(rows))
     if output is not None:
-        output.mkdir(parents=True, exist_ok=True)
-        result.to_json(output / "front.json")
-        print(f"wrote {output / 'front.json'}")
-        try:
-            result.plot(output / "front.png", dataset=dataset)
-            print(f"wrote {output / 'front.png'}")
-        except ImportError as error:
-            print(f"no plot: {error}")
+        _write_fronts(output, fronts, dataset, args.env)
     return result
+
+
+def _print_against_data(data_hv: float, hypervolumes: dict[str, float]) -> None:
+    """One line: each front's Hv as a multiple of the data's own front B, and PRMORL's over the baselines'."""
+    (prmorl, prmorl_hv), *others = hypervolumes.items()
+    ratios = ", ".join(f"{name} {hv / data_hv:.2f} B" for name, hv in hypervolumes.items())
+    versus = ", ".join(f"{prmorl_hv / hv:.2f}x {name}'s" for name, hv in others if hv > 0)
+    print(f"Hv against the data's front B: {ratios}; PRMORL's is {versus}")
+
+
+def _write_fronts(output: Path, fronts: dict[str, ParetoFrontResult], dataset: MODataset | None, env: str) -> None:
+    """``front.json`` (PRMORL's), ``front_<baseline>.json`` for each baseline, and ``front.png`` with every front."""
+    output.mkdir(parents=True, exist_ok=True)
+    (_, result), *others = fronts.items()
+    paths = [output / "front.json"]
+    paths += [output / f"front_{''.join(c for c in name.lower() if c.isalnum())}.json" for name, _ in others]
+    for path, front in zip(paths, fronts.values(), strict=True):
+        front.to_json(path)
+        print(f"wrote {path}")
+    try:
+        if others:
+            names = objective_names(env)
+            plot_fronts(
+                {name: front.mean_returns for name, front in fronts.items()},
+                dataset_returns=None if dataset is None else dataset.trajectory_returns(),
+                path=output / "front.png",
+                objective_names=None if names is None else list(names),
+            )
+        else:
+            result.plot(output / "front.png", dataset=dataset)
+        print(f"wrote {output / 'front.png'}")
+    except ImportError as error:
+        print(f"no plot: {error}")
 
 
 def cmd_train(args: argparse.Namespace) -> None:
@@ -268,18 +323,33 @@ def cmd_train(args: argparse.Namespace) -> None:
     )
     formats = ["csv"] + (["stdout"] if args.verbose else [])
     model.set_logger(configure(str(output), formats))
+    if model.settings_from_data is not None:
+        print(f"settings from the data: {SettingsFromData(**model.settings_from_data).summary()}")
     print(
         f"training {args.policy} on {dataset} for {args.steps} gradient steps, {args.torch_threads[0]} torch "
         f"thread(s) ({args.torch_threads[1]}), {'bfloat16' if model.bf16_enabled else 'float32'}"
     )
-    started = time.perf_counter()
-    model.learn(args.steps, log_interval=args.log_interval, progress_bar=args.progress)
-    elapsed = time.perf_counter() - started
-    model.save(output / "model.zip")
-    print(f"trained in {elapsed:.1f} s ({args.steps / elapsed:.1f} steps/s); wrote {output / 'model.zip'}")
+    _learn(model, args.steps, args, output / "model.zip")
+    baselines = {}
+    if args.baseline is not None:
+        label, baseline_class = BASELINES[args.baseline]
+        baseline = baseline_class(dataset=dataset, seed=args.seed, device=args.device)
+        baseline.set_logger(configure(str(output / args.baseline), ["csv"]))
+        print(f"training the baseline {label} for the same {args.steps} gradient steps")
+        _learn(baseline, args.steps, args, output / f"{args.baseline}.zip")
+        baselines[label] = baseline
     if args.evaluate:
-        _evaluate_and_report(model, args, output, dataset, args.policy)
+        _evaluate_and_report(model, args, output, dataset, args.policy, baselines)
         model.save(output / "model.zip")  # now with the adapted weights
+
+
+def _learn(model: Any, steps: int, args: argparse.Namespace, path: Path) -> None:
+    """Train for ``steps`` gradient steps, save to ``path`` and say how fast it went."""
+    started = time.perf_counter()
+    model.learn(steps, log_interval=args.log_interval, progress_bar=args.progress)
+    elapsed = time.perf_counter() - started
+    model.save(path)
+    print(f"trained in {elapsed:.1f} s ({steps / elapsed:.1f} steps/s); wrote {path}")
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
@@ -457,12 +527,26 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     train = commands.add_parser("train", help="train PRMORL on a dataset")
-    train.add_argument("--dataset", default="embedded", help="dataset file, minari:<id>, or 'embedded' (default)")
+    train.add_argument(
+        "--dataset",
+        default=MAIN_JOB_DATASET,
+        help=f"dataset file, minari:<id>, or embedded:<name> (default {MAIN_JOB_DATASET}; 'embedded' is the "
+        "D4MORL-style MO-HalfCheetah-v2 sample)",
+    )
     train.add_argument("--policy", type=_policy_name, default="MSEPolicy", help="mse, cvae or diffusion")
-    train.add_argument("--steps", type=positive_int, default=6000, help="gradient steps (default 6000)")
+    train.add_argument(
+        "--steps", type=positive_int, default=MAIN_JOB_STEPS, help=f"gradient steps (default {MAIN_JOB_STEPS})"
+    )
     train.add_argument("--batch-size", type=positive_int, default=256)
-    train.add_argument("--theta", type=non_negative_float, default=0.0, help="PrefID threshold (default 0)")
-    train.add_argument("--bc-scale", type=non_negative_float, help="eta (default: the policy's D4MORL value)")
+    train.add_argument(
+        "--theta", type=non_negative_float, help="PrefID threshold (default: chosen from the data, 1 or 0)"
+    )
+    train.add_argument("--bc-scale", type=non_negative_float, help="eta (default: chosen from the data and the policy)")
+    train.add_argument(
+        "--baseline",
+        choices=sorted(BASELINES),
+        help="also train this baseline at the same budget and evaluate it beside PRMORL (bcp: BC(P))",
+    )
     train.add_argument("--learning-rate", type=positive_float, help="Adam rate (default: the policy's, e.g. MSE 3e-4)")
     train.add_argument(
         "--policy-delay", type=positive_int, help="critic updates per actor update (default: the policy's, MSE 1)"

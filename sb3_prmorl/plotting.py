@@ -16,6 +16,7 @@ import numpy as np
 
 from sb3_prmorl._io import atomic_path
 from sb3_prmorl.bc_weights import BCWeightTable
+from sb3_prmorl.metrics import pareto_front
 
 PLOT_EXTRA_HINT = "plotting needs matplotlib: pip install sb3-prmorl[plot]"
 
@@ -110,6 +111,57 @@ def plot_pareto_front(
     ax.set_xlabel(names[0])
     ax.set_ylabel(names[1])
     return _finish(figure, ax, title, "best", path)
+
+
+def plot_fronts(
+    fronts: dict[str, np.ndarray],
+    dataset_returns: np.ndarray | None = None,
+    path: str | os.PathLike[str] | None = None,
+    ax: Any = None,
+    title: str | None = None,
+    objective_names: list[str] | None = None,
+) -> Any:
+    """
+    Several methods' approximate Pareto fronts on one two-objective plot, each in its own colour, over the
+    dataset's trajectory returns (grey) and the data's own front (black), so that what a method adds to the data
+    shows at a glance.
+
+    :param fronts: each method's label and its returns, one row per preference, shape ``(n, 2)``
+    :param dataset_returns: the dataset's trajectory returns (``dataset.trajectory_returns()``), drawn behind with
+        their non-dominated front
+    :param path: save the figure there (atomically), if given
+    :param ax: a matplotlib axes to draw on; a new figure when ``None``
+    :param title: the title
+    :param objective_names: axis labels; ``objective 1, objective 2`` by default
+    :return: the figure
+    """
+    for label, returns in fronts.items():
+        if np.ndim(returns) != 2 or np.shape(returns)[1] != 2:
+            raise ValueError(f"the front of {label!r} must have shape (n, 2), got {np.shape(returns)}")
+    names = objective_names or ["objective 1", "objective 2"]
+    figure, ax = _new_axes(ax)
+    if dataset_returns is not None:
+        data = np.asarray(dataset_returns, dtype=np.float64)
+        ax.scatter(*data.T, s=6, c="0.7", alpha=0.6, linewidths=0, label="dataset trajectories")
+        ax.plot(*_staircase(pareto_front(data)).T, c="black", lw=1.0, label="data's front")
+    for label, returns in fronts.items():
+        front = _staircase(pareto_front(np.asarray(returns, dtype=np.float64)))
+        (line,) = ax.plot(*front.T, lw=1.5, label=label)
+        ax.scatter(*np.asarray(returns, dtype=np.float64).T, s=10, color=line.get_color(), alpha=0.7)
+    ax.set_xlabel(names[0])
+    ax.set_ylabel(names[1])
+    return _finish(figure, ax, title, "best", path)
+
+
+def _staircase(front: np.ndarray) -> np.ndarray:
+    """
+    The outline of the region a two-objective front (sorted by the first objective, as
+    :func:`~sb3_prmorl.metrics.pareto_front` gives it) dominates: its points joined by the corners below them.
+    """
+    corners = [front[0]]
+    for previous, point in zip(front[:-1], front[1:], strict=True):
+        corners.extend([[previous[0], point[1]], point])
+    return np.asarray(corners)
 
 
 def _plot_front_3d(
