@@ -190,6 +190,20 @@ def _evaluate_and_report(
         args.max_steps = int(dataset.metadata["max_steps"])
         print(f"evaluating {args.max_steps}-step episodes, the length the dataset was collected with")
     preferences = evaluation_preferences(model.n_objectives, args.divisions)
+
+    def front_of(policy: Any, bc_weight: float | None = None) -> ParetoFrontResult:
+        """The front of a model under the command's protocol (preferences, episodes, seed, episode length)."""
+        return evaluate_pareto_front(
+            policy,
+            args.env,
+            preferences,
+            n_episodes=args.episodes,
+            bc_weight=bc_weight,
+            seed=args.seed,
+            max_steps=args.max_steps,
+            progress_bar=args.progress,
+        )
+
     rows = []
     bc_weight = args.bc_weight
     adapting = args.adapt != "none" and bc_weight is None
@@ -197,15 +211,7 @@ def _evaluate_and_report(
         print(_candidates_note(model, args.diffusion_candidates, args.diffusion_adapt_candidates if adapting else None))
     if adapting:
         with _action_candidates(model, args.diffusion_candidates):
-            fixed = evaluate_pareto_front(
-                model,
-                args.env,
-                preferences,
-                n_episodes=args.episodes,
-                seed=args.seed,
-                max_steps=args.max_steps,
-                progress_bar=args.progress,
-            )
+            fixed = front_of(model)
         rows.append(
             (f"{label}, w_bc={model.default_bc_weight:g}", fixed.hypervolume, fixed.sparsity, fixed.expected_utility)
         )
@@ -223,29 +229,12 @@ def _evaluate_and_report(
     with _action_candidates(model, args.diffusion_candidates):
         if args.choose_acting_range:
             _choose_acting_range(model, args, preferences)
-        result = evaluate_pareto_front(
-            model,
-            args.env,
-            preferences,
-            n_episodes=args.episodes,
-            bc_weight=bc_weight,
-            seed=args.seed,
-            max_steps=args.max_steps,
-            progress_bar=args.progress,
-        )
+        result = front_of(model, bc_weight)
     suffix = "adapted w_bc" if adapting else f"w_bc={result.bc_weights[0]:g}"
     rows.append((f"{label}, {suffix}", result.hypervolume, result.sparsity, result.expected_utility))
     fronts = {f"PRMORL ({label}, {suffix})": result}
     for name, baseline in (baselines or {}).items():
-        fronts[name] = evaluate_pareto_front(
-            baseline,
-            args.env,
-            preferences,
-            n_episodes=args.episodes,
-            seed=args.seed,
-            max_steps=args.max_steps,
-            progress_bar=args.progress,
-        )
+        fronts[name] = front_of(baseline)
         rows.append((name, fronts[name].hypervolume, fronts[name].sparsity, fronts[name].expected_utility))
     if dataset is not None and dataset.n_objectives == model.n_objectives:
         rows.append(behaviour_row(dataset, result.ref_point))
