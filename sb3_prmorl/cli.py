@@ -42,6 +42,10 @@ POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPol
 #: laptop; 10 hold HalfCheetah's Hv (README, "How many candidates the Diffusion policy needs when acting").
 EVALUATION_CANDIDATES = 10
 ADAPTATION_CANDIDATES = 5
+#: Lattice divisions at which ``--evaluate`` adapts w_bc by default, per number of objectives (21 preferences for
+#: two): the evaluation grid looks the weights up between them (:class:`~sb3_prmorl.bc_weights.BCWeightTable`
+#: interpolates), at a fifth of the cost of adapting at all 101.
+ADAPT_DIVISIONS = {2: 20, 3: 6}
 
 
 class CommandError(Exception):
@@ -216,16 +220,17 @@ def _evaluate_and_report(
             (f"{label}, w_bc={model.default_bc_weight:g}", fixed.hypervolume, fixed.sparsity, fixed.expected_utility)
         )
         started = time.perf_counter()
+        adapt_at = _adaptation_preferences(model.n_objectives, args.adapt_divisions, preferences)
         with _action_candidates(model, args.diffusion_adapt_candidates):
             model.adapt_weight(
                 args.env,
-                preferences,
+                adapt_at,
                 method=args.adapt,
                 seed=args.seed + 1,
                 max_steps=args.max_steps,
                 progress_bar=args.progress,
             )
-        print(f"adapted w_bc at {len(preferences)} preferences ({args.adapt}) in {time.perf_counter() - started:.1f} s")
+        print(f"adapted w_bc at {len(adapt_at)} preferences ({args.adapt}) in {time.perf_counter() - started:.1f} s")
     with _action_candidates(model, args.diffusion_candidates):
         if args.choose_acting_range:
             _choose_acting_range(model, args, preferences)
@@ -244,6 +249,12 @@ def _evaluate_and_report(
     if output is not None:
         _write_fronts(output, fronts, dataset, args.env)
     return result
+
+
+def _adaptation_preferences(n_objectives: int, divisions: int | None, evaluation: np.ndarray) -> np.ndarray:
+    """The lattice ``--adapt-divisions`` names (default :data:`ADAPT_DIVISIONS`), unless the evaluation's is coarser."""
+    adapt_at = evaluation_preferences(n_objectives, divisions or ADAPT_DIVISIONS.get(n_objectives))
+    return adapt_at if divisions is not None or len(adapt_at) < len(evaluation) else evaluation
 
 
 def _print_against_data(data_hv: float, hypervolumes: dict[str, float]) -> None:
@@ -479,6 +490,12 @@ def _add_evaluation_arguments(parser: argparse.ArgumentParser) -> None:
         choices=["gradient", "oracle", "none"],
         default="gradient",
         help="adapt w_bc per preference before evaluating (default: gradient, Algorithm 2)",
+    )
+    parser.add_argument(
+        "--adapt-divisions",
+        type=positive_int,
+        help="adapt w_bc on this coarser preference lattice, interpolated between its points (default: 20 "
+        "divisions, 21 preferences, for 2 objectives; 6 for 3)",
     )
     parser.add_argument(
         "--max-steps", type=positive_int, help="cut episodes after this many steps (default: the env's)"

@@ -1,4 +1,5 @@
-"""The main job: train --baseline bcp trains BC(P) at PRMORL's budget and sets the two fronts beside the data's."""
+"""The main job: train --baseline bcp trains BC(P) at PRMORL's budget and sets the two fronts beside the data's;
+--evaluate adapts w_bc on a coarser lattice than it evaluates."""
 
 import json
 
@@ -7,8 +8,9 @@ import pytest
 
 from sb3_prmorl import PRMORL, load_dataset
 from sb3_prmorl.baselines.bcp import BCP
-from sb3_prmorl.cli import MAIN_JOB_DATASET, build_parser, main
+from sb3_prmorl.cli import MAIN_JOB_DATASET, _adaptation_preferences, build_parser, main
 from sb3_prmorl.metrics import hypervolume
+from sb3_prmorl.preferences import evaluation_preferences
 from tests.cli.test_cli_end_to_end import FAST, HAS_MATPLOTLIB
 
 
@@ -41,3 +43,16 @@ def test_the_main_job_runs_on_single_preference_data_with_settings_chosen_from_t
     assert args.theta is None and args.bc_scale is None  # left to the data
     model = PRMORL("MSEPolicy", dataset=load_dataset(MAIN_JOB_DATASET), seed=0)
     assert model.settings_from_data["kind"] == "single-preference" and model.theta == 1.0
+
+
+def test_evaluate_adapts_on_a_coarser_lattice_and_looks_the_rest_up(dataset_file, tmp_path, capsys):
+    run = tmp_path / "run"
+    args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "3", "--batch-size", "8", "--evaluate"]
+    fast = ["--max-steps", "10", "--episodes", "1", "--divisions", "10", "--adapt-divisions", "2"]
+    assert main([*args, *fast, "--output", str(run)]) == 0
+    assert "adapted w_bc at 3 preferences (gradient)" in capsys.readouterr().out
+    table = PRMORL.load(run / "model.zip").bc_weights
+    np.testing.assert_allclose(table.preferences, [[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]])
+    # By default: 21 preferences for two objectives, and never more than the evaluation has.
+    assert len(_adaptation_preferences(2, None, evaluation_preferences(2))) == 21
+    assert len(_adaptation_preferences(2, None, evaluation_preferences(2, 4))) == 5
