@@ -29,7 +29,7 @@ from sb3_prmorl.metrics import (
     sparsity,
 )
 from sb3_prmorl.paper import PAPER_SETTINGS, paper_settings
-from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy
+from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, FlowPolicy, MSEPolicy
 from sb3_prmorl.prmorl import PRMORL
 from sb3_prmorl.rollout import EpisodeBatch, run_episodes
 from sb3_prmorl.version import __version__
@@ -45,6 +45,7 @@ __all__ = [
     "DatasetError",
     "DiffusionPolicy",
     "EpisodeBatch",
+    "FlowPolicy",
     "MODataset",
     "MSEPolicy",
     "ParetoFrontCallback",

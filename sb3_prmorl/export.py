@@ -3,8 +3,8 @@
 The graph takes raw observations and does the rest inside: state normalisation, the preference features of the
 model's ``preference_input``, the actor (and for the Diffusion policy the reverse chains and the critic's choice
 among the candidates) and the rescaling to the env's action bounds. It runs in float32 whatever ``use_bf16`` says,
-and agrees with ``predict`` (``use_bf16=False``) to float rounding: the MSE and CVAE (z = 0) policies for any input,
-the Diffusion policy given the same noise (tested within 1e-5).
+and agrees with ``predict`` (``use_bf16=False``) to float rounding: the MSE, CVAE and Flow (z = 0) policies for any
+input, the Diffusion policy given the same noise (tested within 1e-5).
 
 Inputs, all float32 with a dynamic batch dimension:
 
@@ -38,14 +38,14 @@ import torch as th
 from torch import nn
 
 from sb3_prmorl._io import atomic_path
-from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
+from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, FlowPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.preferences import clip_preferences, preference_features
 from sb3_prmorl.version import __version__
 
 #: The packages that ``torch.onnx.export`` needs beside torch (the ``onnx`` extra).
 ONNX_PACKAGES = ("onnx", "onnxscript")
-#: The policies whose acting the graph reproduces (MSE and CVAE with z = 0 exactly, Diffusion given its noise).
-EXPORTABLE_POLICIES = (MSEPolicy, CVAEPolicy, DiffusionPolicy)
+#: The policies whose acting the graph reproduces (MSE, CVAE and Flow with z = 0 exactly, Diffusion given its noise).
+EXPORTABLE_POLICIES = (MSEPolicy, CVAEPolicy, DiffusionPolicy, FlowPolicy)
 
 
 class ExportableModel(Protocol):
@@ -163,7 +163,7 @@ def export_onnx(model: ExportableModel, path: str | os.PathLike[str]) -> Path:
     """
     Write the model's deterministic acting as an ONNX graph (see the module's docstring for its inputs).
 
-    :param model: a PRMORL model with an MSE, CVAE or Diffusion policy
+    :param model: a PRMORL model with an MSE, CVAE, Diffusion or Flow policy
     :param path: the ``.onnx`` file to write (atomically; its folder is created)
     :return: the path written
     :raises ValueError: for a policy class whose acting the graph cannot reproduce

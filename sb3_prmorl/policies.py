@@ -1,4 +1,4 @@
-"""Preference-conditioned policies of PRMORL: a vector critic ensemble and three regularised actors.
+"""Preference-conditioned policies of PRMORL: a vector critic ensemble and four regularised actors.
 
 Every PRMORL network sees the z-scored state and the augmented preference ``w_hat = ((1 - w_bc) * w, w_bc)``.
 Actions live in ``[-1, 1]`` inside the policy; the algorithm rescales them to the environment's bounds.
@@ -20,8 +20,9 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_prmorl.activations import mish
+from sb3_prmorl.activations import Mish, mish
 from sb3_prmorl.diffusion import GaussianDiffusion
+from sb3_prmorl.flow import FlowMatching
 from sb3_prmorl.safe_pickle import load_policy
 
 #: Added to the dataset's state standard deviation before dividing (SPEC).
@@ -216,6 +217,73 @@ class DiffusionActor(GaussianDiffusion):
     def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """Per-sample epsilon-prediction loss, shape ``(batch,)``."""
         return self.loss(actions, condition)
+
+
+class FlowActor(nn.Module):
+    """
+    Flow Q-learning's pair: a behaviour flow (:class:`~sb3_prmorl.flow.FlowMatching`) and a one-step policy
+    ``mu(condition, z)`` that maps noise ``z ~ N(0, I)`` to an action in one pass. The policy acts and takes the Q
+    term; the flow only imitates, and ``mu`` is pulled to the flow's Euler output for the same ``z``, so no gradient
+    runs through the Euler chain.
+
+    :param condition_dim: size of ``[state, w_hat]``
+    :param action_dim: action size
+    :param n_steps: Euler steps of the flow's sampler
+    :param hidden_dim: width of the velocity network and of the one-step policy
+    :param n_layers: depth of both (Mish)
+    """
+
+    def __init__(
+        self, condition_dim: int, action_dim: int, n_steps: int = 10, hidden_dim: int = 256, n_layers: int = 3
+    ) -> None:
+        super().__init__()
+        self.action_dim = action_dim
+        self.flow = FlowMatching(condition_dim, action_dim, n_steps, hidden_dim, n_layers)
+        self.one_step = mlp(condition_dim + action_dim, action_dim, (hidden_dim,) * n_layers, Mish)
+
+    @property
+    def n_steps(self) -> int:
+        """Euler steps of the behaviour flow's sampler."""
+        return self.flow.n_steps
+
+    def one_step_actions(self, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
+        """``mu(condition, z)`` before the clip to ``[-1, 1]`` (FQL's output layer is linear)."""
+        return self.one_step(th.cat((condition, noise), dim=1))
+
+    def sample(self, condition: th.Tensor, deterministic: bool = False, noise: th.Tensor | None = None) -> th.Tensor:
+        """
+        The one-step policy's action, clipped to ``[-1, 1]``.
+
+        :param condition: shape ``(batch, condition_dim)``
+        :param deterministic: act at ``z = 0``, the noise distribution's mode
+        :param noise: ``z``, shape ``(batch, action_dim)``; ``None`` draws it from ``N(0, I)`` (or 0)
+        """
+        if noise is None:
+            shape = (condition.shape[0], self.action_dim)
+            noise = (
+                th.zeros(shape, device=condition.device) if deterministic else th.randn(shape, device=condition.device)
+            )
+        return self.one_step_actions(condition, noise).clamp(-1.0, 1.0)
+
+    def distillation_loss(self, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
+        """Per-sample ``||mu(s, z) - flow(s, z)||^2`` (mean over action dimensions), the flow's output detached."""
+        with th.no_grad():
+            target = self.flow.sample(condition, noise)
+        return (self.one_step_actions(condition, noise) - target).pow(2).mean(dim=1)
+
+    def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """
+        Per-sample behaviour-cloning term: the flow's flow-matching loss plus the one-step policy's distillation
+        loss, shape ``(batch,)``.
+
+        Both sit under Eq. 14's ``w_bc * eta``, where FQL trains the flow unweighted and weighs only the distillation.
+        The two train disjoint networks, and the flow takes no gradient from the Q term, so for the flow the weight
+        only scales its loss by a function of its own input ``(s, w, w_bc)``: the regression's minimiser, the data's
+        velocity field at each input, stays the same, and Adam cancels the constant eta. One per-sample term keeps
+        the actor loss and its logs the same for every regulariser.
+        """
+        noise = th.randn_like(actions)
+        return self.flow.loss(actions, condition) + self.distillation_loss(condition, noise)
 
 
 class OfflineMOPolicy(BasePolicy):
@@ -531,3 +599,22 @@ class DiffusionPolicy(PRMORLPolicy):
         else:
             choice = th.multinomial(F.softmax(scores, dim=1), 1).squeeze(1)
         return candidates.view(batch, n, -1)[th.arange(batch, device=conditions.device), choice]
+
+
+class FlowPolicy(PRMORLPolicy):
+    """
+    PRMORL with a flow regulariser after Flow Q-learning (FQL; Park, Li and Levine, ICML 2025), a departure from
+    the paper: a behaviour flow learned by flow matching (10 Euler steps) and a one-step policy ``mu(s, w_hat, z)``
+    distilled from it, both 3 x 256 Mish on ``[state, preference features]``. The Q term and acting use ``mu``
+    alone: one forward pass per state, at ``z = 0`` when deterministic and ``z ~ N(0, I)`` otherwise. The behaviour
+    term ``L_bc`` is the flow-matching loss plus the distillation loss ``||mu(s, z) - flow(s, z)||^2``.
+    """
+
+    actor_class = FlowActor
+    # Unmeasured leads, to settle with 3 seeds: the distillation term is a squared action error on MSE's scale (the
+    # flow-matching term trains another network and barely moves the balance), so MSE's D4MORL eta, and on
+    # single-preference data the CVAE and Diffusion value 1.
+    default_bc_scale = 50.0
+    single_preference_bc_scale = 1.0
+    # FQL updates its actor at every critic step; so do the MSE and Diffusion defaults here.
+    default_policy_delay = 1

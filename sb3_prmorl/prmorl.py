@@ -20,7 +20,7 @@ from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
-from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, MSEPolicy, PRMORLPolicy
+from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, FlowPolicy, MSEPolicy, PRMORLPolicy
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preference_features
 from sb3_prmorl.settings_from_data import choose_settings
 
@@ -40,7 +40,8 @@ class PRMORL(OfflineMOAlgorithm):
 
     ``learn(total_timesteps)`` counts gradient steps; it never steps an environment.
 
-    :param policy: ``"MSEPolicy"``, ``"CVAEPolicy"``, ``"DiffusionPolicy"`` or a :class:`PRMORLPolicy` subclass
+    :param policy: ``"MSEPolicy"``, ``"CVAEPolicy"``, ``"DiffusionPolicy"``, ``"FlowPolicy"`` (after Flow
+        Q-learning, not in the paper) or a :class:`PRMORLPolicy` subclass
     :param env: optional environment (an instance or a Gymnasium id) with a vector ``reward_space``; used to check
         the dataset's spaces and as the default environment of evaluation and adaptation. ``None``: the spaces
         come from the dataset.
@@ -67,12 +68,13 @@ class PRMORL(OfflineMOAlgorithm):
         ``"augmented"`` the paper's ``w_hat = ((1 - w_bc) w, w_bc)`` (see
         :func:`~sb3_prmorl.preferences.preference_features`)
     :param policy_delay: one actor (and target) update every ``policy_delay`` critic updates; ``None`` takes the
-        policy's default (``default_policy_delay``: MSE and Diffusion 1, CVAE 2)
+        policy's default (``default_policy_delay``: MSE, Diffusion and Flow 1, CVAE 2)
     :param max_grad_norm: gradient-norm clip of actor and critic; ``None`` takes the policy's default
         (Diffusion 5, others 100)
     :param n_critics: size of the critic ensemble
     :param n_diffusion_steps: denoising steps T of the Diffusion policy
     :param n_action_candidates: actions sampled per state by the Diffusion policy when acting
+    :param n_flow_steps: Euler steps of the Flow policy's behaviour flow
     :param ema_decay: EMA decay of the Diffusion policy's target actor
     :param ema_start: gradient step after which the Diffusion target actor starts to follow the actor
     :param ema_every: gradient steps between EMA updates
@@ -106,6 +108,7 @@ class PRMORL(OfflineMOAlgorithm):
         "MSEPolicy": MSEPolicy,
         "CVAEPolicy": CVAEPolicy,
         "DiffusionPolicy": DiffusionPolicy,
+        "FlowPolicy": FlowPolicy,
     }
     #: The networks take the behaviour-cloning weight ``w_bc`` (``predict_batch``'s ``bc_weights``).
     takes_bc_weight: ClassVar[bool] = True
@@ -131,6 +134,7 @@ class PRMORL(OfflineMOAlgorithm):
         n_critics: int = 2,
         n_diffusion_steps: int = 5,
         n_action_candidates: int = 50,
+        n_flow_steps: int = 10,
         ema_decay: float = 0.995,
         ema_start: int = 1000,
         ema_every: int = 5,
@@ -188,6 +192,7 @@ class PRMORL(OfflineMOAlgorithm):
         self.n_critics = n_critics
         self.n_diffusion_steps = n_diffusion_steps
         self.n_action_candidates = n_action_candidates
+        self.n_flow_steps = n_flow_steps
         self.ema_decay = ema_decay
         self.ema_start = ema_start
         self.ema_every = ema_every
@@ -225,6 +230,8 @@ class PRMORL(OfflineMOAlgorithm):
         if issubclass(self.policy_class, DiffusionPolicy):
             kwargs["n_action_candidates"] = self.n_action_candidates
             kwargs["actor_kwargs"] = {"n_steps": self.n_diffusion_steps}
+        elif issubclass(self.policy_class, FlowPolicy):
+            kwargs["actor_kwargs"] = {"n_steps": self.n_flow_steps}
         return {**kwargs, **self.policy_kwargs}
 
     def _buffer_kwargs(self) -> dict[str, Any]:

@@ -1,4 +1,5 @@
-"""The ONNX graph of export_onnx acts as model.predict does: exactly for MSE and CVAE, given the noise for Diffusion."""
+"""The ONNX graph of export_onnx acts as model.predict does: exactly for MSE, CVAE and Flow, given the noise for
+Diffusion."""
 
 import dataclasses
 import sys
@@ -53,7 +54,8 @@ def run_onnx(path, inputs: dict[str, np.ndarray]) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    ("policy", "preference_input"), [("MSEPolicy", "separate"), ("MSEPolicy", "augmented"), ("CVAEPolicy", "separate")]
+    ("policy", "preference_input"),
+    [("MSEPolicy", "separate"), ("MSEPolicy", "augmented"), ("CVAEPolicy", "separate"), ("FlowPolicy", "separate")],
 )
 def test_onnx_reproduces_predict(policy, preference_input, tmp_path):
     model = trained_model(policy, preference_input)

@@ -13,7 +13,7 @@ from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 from tests._core_helpers import assert_same_predictions
 
 
-@pytest.mark.parametrize("policy", ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy"])
+@pytest.mark.parametrize("policy", ["MSEPolicy", "CVAEPolicy", "DiffusionPolicy", "FlowPolicy"])
 def test_same_predictions_after_load(policy, tmp_path):
     dataset = tradeoff_dataset(n_trajectories=200)
     model = PRMORL(policy, dataset=dataset, batch_size=32, seed=0, policy_kwargs=small_policy_kwargs(policy))

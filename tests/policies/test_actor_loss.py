@@ -28,16 +28,21 @@ class ActionCritic(nn.Module):
         return self.scale * th.stack((first, second))[members]
 
 
-@pytest.fixture(scope="module")
-def model() -> PRMORL:
+def small_model(policy: str) -> PRMORL:
+    """A float32 model of ``policy`` with eta :data:`ETA` on a few trade-off trajectories."""
     return PRMORL(
-        "MSEPolicy",
+        policy,
         dataset=tradeoff_dataset(50),
         bc_scale=ETA,
         use_bf16=False,
         seed=0,
-        policy_kwargs=small_policy_kwargs("MSEPolicy"),
+        policy_kwargs=small_policy_kwargs(policy),
     )
+
+
+@pytest.fixture(scope="module")
+def model() -> PRMORL:
+    return small_model("MSEPolicy")
 
 
 def actor_loss(model: PRMORL, critic_scale: float, bc_weights: list[float]):
@@ -79,3 +84,21 @@ def test_each_row_weighs_q_by_one_minus_w_bc_and_bc_by_w_bc(model):
     assert scale == pytest.approx(1.0 / np.abs(utilities).mean(), rel=1e-5)
     assert bc_loss == pytest.approx(behaviour_cloning.mean(), rel=1e-5)
     assert loss == pytest.approx(expected, rel=1e-5)
+
+
+@pytest.mark.parametrize("critic_scale", [1.0, 1000.0])
+def test_flow_q_term_is_normalised_and_trains_the_one_step_policy_only(critic_scale):
+    model = small_model("FlowPolicy")
+    model.critic = ActionCritic(critic_scale)
+    batch = model.replay_buffer.gather(th.arange(4))._replace(preferences=PREFERENCES, bc_weights=th.zeros(4, 1))
+    conditions = model._conditions(batch.observations, batch.preferences, batch.bc_weights)
+    loss, _, _ = model._actor_loss(batch, conditions)
+    # With w_bc = 0: -mean(w . Q) / mean|w . Q| = -1 for positive values, as for the other regularisers.
+    assert loss.item() == pytest.approx(-1.0, rel=1e-5)
+    loss.backward()
+    assert all(p.grad.abs().sum() > 0 for p in model.actor.one_step.parameters())
+    assert all(p.grad is None or not p.grad.any() for p in model.actor.flow.parameters())
+    # With w_bc = 1 only eta times the behaviour-cloning term is left.
+    with th.no_grad():
+        loss, bc_loss, _ = model._actor_loss(batch._replace(bc_weights=th.ones(4, 1)), conditions)
+    assert loss.item() == pytest.approx(ETA * bc_loss.item(), rel=1e-5)

@@ -13,7 +13,7 @@ from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 from tests._baseline_helpers import make_baseline
 
 
-@pytest.mark.parametrize("policy", ["MSEPolicy", "DiffusionPolicy"])
+@pytest.mark.parametrize("policy", ["MSEPolicy", "DiffusionPolicy", "FlowPolicy"])
 def test_bf16_learns(policy, tmp_path):
     model = PRMORL(
         policy,

@@ -8,7 +8,7 @@ from sb3_prmorl.toy import tradeoff_dataset
 
 @pytest.mark.parametrize(
     ("policy", "learning_rate", "policy_delay"),
-    [("MSEPolicy", 3e-4, 1), ("CVAEPolicy", 3e-4, 2), ("DiffusionPolicy", 1e-3, 1)],
+    [("MSEPolicy", 3e-4, 1), ("CVAEPolicy", 3e-4, 2), ("DiffusionPolicy", 1e-3, 1), ("FlowPolicy", 3e-4, 1)],
 )
 def test_each_policy_has_its_measured_defaults(policy, learning_rate, policy_delay):
     model = PRMORL(policy, dataset=tradeoff_dataset(20), _init_setup_model=False)

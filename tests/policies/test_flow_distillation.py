@@ -1,0 +1,69 @@
+"""The one-step policy's regulariser pulls it to the flow's Euler output for the same noise, and nothing
+back-propagates through the Euler chain (Flow Q-learning's distillation loss), checked against a hand computation."""
+
+import numpy as np
+import torch as th
+from torch import nn
+
+from sb3_prmorl.policies import FlowActor
+
+N_STEPS = 3
+
+
+class KnownVelocity(nn.Module):
+    """``v(x, t, c) = c - x + t``: a velocity whose Euler chain is easy to write out by hand."""
+
+    def forward(self, x: th.Tensor, times: th.Tensor, condition: th.Tensor) -> th.Tensor:
+        return condition - x + times
+
+
+def euler_by_hand(noise: np.ndarray, condition: np.ndarray) -> np.ndarray:
+    """The chain of :class:`KnownVelocity` from ``x_0 = noise`` at ``t = 0, 1/3, 2/3``, clipped to [-1, 1]."""
+    x = noise.copy()
+    for k in range(N_STEPS):
+        x = x + (condition - x + k / N_STEPS) / N_STEPS
+    return np.clip(x, -1.0, 1.0)
+
+
+def test_distillation_loss_is_the_distance_to_the_flow_output_for_the_same_noise():
+    th.manual_seed(0)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1)
+    actor.flow.velocity = KnownVelocity()
+    # Conditions and noise large enough that some chains end beyond the clip.
+    condition = th.tensor([[0.3, -0.2], [1.5, 0.1], [-2.0, 0.4]])
+    noise = th.tensor([[0.5, -1.0], [2.0, 0.3], [-0.7, 1.2]])
+    target = euler_by_hand(noise.numpy(), condition.numpy())
+    assert np.any(np.abs(target) == 1.0) and np.any(np.abs(target) < 1.0)
+    with th.no_grad():
+        np.testing.assert_allclose(actor.flow.sample(condition, noise).numpy(), target, rtol=1e-6, atol=1e-6)
+        one_step = actor.one_step(th.cat((condition, noise), dim=1)).numpy()
+        expected = ((one_step - target) ** 2).mean(axis=1)
+        np.testing.assert_allclose(actor.distillation_loss(condition, noise).numpy(), expected, rtol=1e-6)
+
+
+def test_no_gradient_runs_through_the_euler_chain():
+    th.manual_seed(0)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=8, n_layers=2)
+    actor.distillation_loss(th.randn(16, 2), th.randn(16, 2)).mean().backward()
+    assert all(p.grad is None for p in actor.flow.parameters())
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in actor.one_step.parameters())
+    # The behaviour-cloning term trains both: the flow by flow matching, the one-step policy by distillation.
+    actor.zero_grad(set_to_none=True)
+    actor.bc_loss(th.randn(16, 2), th.rand(16, 2) * 2 - 1).mean().backward()
+    assert all(p.grad is not None for p in actor.parameters())
+
+
+def test_flow_matching_loss_by_hand():
+    th.manual_seed(0)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1)
+    actor.flow.velocity = KnownVelocity()
+    condition = th.tensor([[0.3, -0.2], [1.5, 0.1]])
+    actions, noise, times = (
+        th.tensor([[0.8, -0.5], [0.1, 0.9]]),
+        th.tensor([[0.5, -1.0], [2.0, 0.3]]),
+        th.tensor([[0.25], [0.9]]),
+    )
+    a, z, t, c = actions.numpy(), noise.numpy(), times.numpy(), condition.numpy()
+    path = (1.0 - t) * z + t * a
+    expected = ((c - path + t - (a - z)) ** 2).mean(axis=1)
+    np.testing.assert_allclose(actor.flow.loss(actions, condition, noise, times).numpy(), expected, rtol=1e-6)
