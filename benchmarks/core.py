@@ -315,6 +315,7 @@ METHODS: dict[str, Method] = {
             ("mse", "MSE", "MSEPolicy"),
             ("cvae", "CVAE", "CVAEPolicy"),
             ("diffusion", "Diffusion", "DiffusionPolicy"),
+            ("flow", "Flow", "FlowPolicy"),
         )
     },
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
@@ -395,6 +396,8 @@ METHODS: dict[str, Method] = {
     # eta 100 (the paper's) outweighs the normalised Q term 10 to 100 times (eps-loss 0.1 to 1): a screen of less.
     "diffusion-eta10": _prmorl("PRMORL Diffusion, eta 10", "DiffusionPolicy", "diffusion", bc_scale=10.0),
     "diffusion-eta1": _prmorl("PRMORL Diffusion, eta 1", "DiffusionPolicy", "diffusion", bc_scale=1.0),
+    # After Flow Q-learning, not in the paper: a behaviour flow distilled into a one-step policy.
+    "flow": _prmorl("PRMORL Flow", "FlowPolicy", "flow"),
     "bcp": Method("BC(P)", BCP, "MlpPolicy", "bcp"),
     "morvs": Method("MORvS(P)", MORvS, "MlpPolicy", "morvs"),
     "mocql": Method("MO-CQL", MOCQL, "MlpPolicy", "mocql"),

@@ -75,7 +75,9 @@ def main() -> None:
     # run to max_steps and the steps/s are those of full-length evaluation.
     parser.add_argument("--weight-scale", type=float, default=0.02)
     parser.add_argument(
-        "--policy", default="linear", help="'linear', or a PRMORL policy (MSEPolicy, CVAEPolicy, DiffusionPolicy)"
+        "--policy",
+        default="linear",
+        help="'linear', or a PRMORL policy (MSEPolicy, CVAEPolicy, DiffusionPolicy, FlowPolicy)",
     )
     parser.add_argument("--bf16", action="store_true", help="act under bfloat16 autocast (PRMORL policies)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's)")

@@ -1,7 +1,7 @@
 """Update speed of each PRMORL policy (and of the MO-CQL baseline, on request) beside this machine's FLOP floor.
 
 For each policy and problem size: gradient steps per second at batch 256 (one critic step per gradient step, an
-actor step every ``policy_delay`` steps, the policy's default: 1 for MSE and Diffusion, 2 for CVAE), the FLOPs of
+actor step every ``policy_delay`` steps, the policy's default: 1 for MSE, Diffusion and Flow, 2 for CVAE), the FLOPs of
 an average step (``torch.utils.flop_counter``), the matrix multiply rate measured in the same run, and the efficiency
 ``floor time / measured time``.
 
@@ -36,7 +36,7 @@ from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.baselines import MOCQL
 
 SIZES = {"hopper": (11, 3), "halfcheetah": (17, 6)}
-POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
+POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy", "FlowPolicy")
 #: Timed only when named: a step costs about 30 PRMORL critic steps.
 BASELINES = ("MOCQL",)
 

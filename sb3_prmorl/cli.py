@@ -36,7 +36,7 @@ MAIN_JOB_STEPS = 3000
 #: Baselines ``train --baseline`` trains beside PRMORL, by name.
 BASELINES = {"bcp": ("BC(P)", BCP)}
 
-POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy"}
+POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPolicy", "flow": "FlowPolicy"}
 #: Candidate actions per state that the Diffusion policy samples in the command line's evaluations and while it
 #: adapts w_bc. Fewer than the model's own 50 keep ``train --policy diffusion --evaluate`` to minutes on a
 #: laptop; 10 hold HalfCheetah's Hv (README, "How many candidates the Diffusion policy needs when acting").
@@ -539,7 +539,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"dataset file, minari:<id>, or embedded:<name> (default {MAIN_JOB_DATASET}; 'embedded' is the "
         "D4MORL-style MO-HalfCheetah-v2 sample)",
     )
-    train.add_argument("--policy", type=_policy_name, default="MSEPolicy", help="mse, cvae or diffusion")
+    train.add_argument("--policy", type=_policy_name, default="MSEPolicy", help="mse, cvae, diffusion or flow")
     train.add_argument(
         "--steps", type=positive_int, default=MAIN_JOB_STEPS, help=f"gradient steps (default {MAIN_JOB_STEPS})"
     )

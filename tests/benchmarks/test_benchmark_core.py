@@ -89,3 +89,10 @@ def test_a_cell_is_made_on_other_data_only_when_it_records_another_fingerprint()
     assert not core.made_on_other_data({}, "a")  # older than the fingerprints: taken as these data
     assert not core.made_on_other_data(None, "a")
     assert core.made_on_other_data({"data_fingerprint": "a"}, None)
+
+
+def test_the_flow_regulariser_is_registered_beside_the_others():
+    flow, defaults = core.METHODS["flow"], core.METHODS["flow-defaults"]
+    assert (flow.policy, flow.base) == (defaults.policy, defaults.base) == ("FlowPolicy", "flow")
+    assert defaults.library_defaults and not flow.library_defaults
+    assert core.DATASETS["mosb-halfcheetah-medium"].model_kwargs(defaults) == {}
