@@ -42,6 +42,9 @@ POLICIES = {"mse": "MSEPolicy", "cvae": "CVAEPolicy", "diffusion": "DiffusionPol
 #: laptop; 10 hold HalfCheetah's Hv (README, "How many candidates the Diffusion policy needs when acting").
 EVALUATION_CANDIDATES = 10
 ADAPTATION_CANDIDATES = 5
+#: An episode step of the Diffusion policy costs about ``count + CANDIDATE_FIXED_COST`` candidates' worth: 10
+#: candidates evaluate in a quarter of the time of 50 (README, the same measurement), so the fixed share is 10 / 3.
+CANDIDATE_FIXED_COST = 10 / 3
 #: Lattice divisions at which ``--evaluate`` adapts w_bc by default, per number of objectives (21 preferences for
 #: two): the evaluation grid looks the weights up between them (:class:`~sb3_prmorl.bc_weights.BCWeightTable`
 #: interpolates), at a fifth of the cost of adapting at all 101.
@@ -212,7 +215,10 @@ def _evaluate_and_report(
     bc_weight = args.bc_weight
     adapting = args.adapt != "none" and bc_weight is None
     if isinstance(model.policy, DiffusionPolicy):
-        print(_candidates_note(model, args.diffusion_candidates, args.diffusion_adapt_candidates if adapting else None))
+        uses = [(args.diffusion_candidates, "evaluate", "--diffusion-candidates")]
+        if adapting:
+            uses.append((args.diffusion_adapt_candidates, "adapt w_bc", "--diffusion-adapt-candidates"))
+        print(_candidates_note(model, uses))
     if adapting:
         with _action_candidates(model, args.diffusion_candidates):
             fixed = front_of(model)
@@ -331,7 +337,7 @@ def cmd_train(args: argparse.Namespace) -> None:
     )
     _learn(model, args.steps, args, output / "model.zip")
     baselines = {}
-    if args.baseline is not None:
+    if args.evaluate and args.baseline != "none":
         label, baseline_class = BASELINES[args.baseline]
         baseline = baseline_class(dataset=dataset, seed=args.seed, device=args.device)
         baseline.set_logger(configure(str(output / args.baseline), ["csv"]))
@@ -392,7 +398,7 @@ def cmd_adapt(args: argparse.Namespace) -> None:
     preferences = evaluation_preferences(model.n_objectives, args.divisions)
     gradient = {"n_iterations": args.iterations, "n_trajectories": args.trajectories}
     if isinstance(model.policy, DiffusionPolicy):
-        print(_candidates_note(model, None, args.diffusion_candidates))
+        print(_candidates_note(model, [(args.diffusion_candidates, "adapt w_bc", "--diffusion-candidates")]))
     with _action_candidates(model, args.diffusion_candidates):
         weights = model.adapt_weight(
             env,
@@ -413,13 +419,19 @@ def cmd_adapt(args: argparse.Namespace) -> None:
     )
 
 
-def _candidates_note(model: PRMORL, evaluating: int | None, adapting: int | None) -> str:
-    """One line on the Diffusion policy's candidate counts in this command and what they cost."""
-    parts = [f"{count} to {task}" for count, task in ((evaluating, "evaluate"), (adapting, "adapt w_bc")) if count]
-    return (
-        f"diffusion: candidate actions per state {', '.join(parts)}; the model's own count is "
-        f"{model.n_action_candidates}, and acting costs about in proportion to the count"
+def _candidates_note(model: PRMORL, uses: Sequence[tuple[int, str, str]]) -> str:
+    """
+    One line on the Diffusion policy's candidate counts in this command and what the model's own would cost.
+
+    :param model: the model, with its own ``n_action_candidates``
+    :param uses: ``(count, task, flag)`` for each use, e.g. ``(10, "evaluate", "--diffusion-candidates")``
+    """
+    own = model.n_action_candidates
+    counts = ", ".join(f"{count} to {task} ({flag})" for count, task, flag in uses)
+    costs = " and ".join(
+        f"{(own + CANDIDATE_FIXED_COST) / (count + CANDIDATE_FIXED_COST):.1f}x" for count, _, _ in uses
     )
+    return f"diffusion: candidate actions per state {counts}; the model's own {own} would take about {costs} the time"
 
 
 def cmd_export(args: argparse.Namespace) -> None:
@@ -550,8 +562,10 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--bc-scale", type=non_negative_float, help="eta (default: chosen from the data and the policy)")
     train.add_argument(
         "--baseline",
-        choices=sorted(BASELINES),
-        help="also train this baseline at the same budget and evaluate it beside PRMORL (bcp: BC(P))",
+        choices=[*sorted(BASELINES), "none"],
+        default="bcp",
+        help="with --evaluate, also train this baseline for the same steps and evaluate it beside PRMORL (default "
+        "bcp: BC(P), imitation conditioned on the behaviour preference; none: PRMORL alone)",
     )
     train.add_argument("--learning-rate", type=positive_float, help="Adam rate (default: the policy's, e.g. MSE 3e-4)")
     train.add_argument(

@@ -17,7 +17,7 @@ from tests.cli.test_cli_end_to_end import FAST, HAS_MATPLOTLIB
 def test_the_baseline_is_trained_evaluated_and_reported_beside_prmorl(dataset_file, tmp_path, capsys):
     run = tmp_path / "run"
     args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "5", "--batch-size", "16", "--evaluate"]
-    assert main([*args, *FAST, "--adapt", "none", "--baseline", "bcp", "--output", str(run)]) == 0
+    assert main([*args, *FAST, "--adapt", "none", "--output", str(run)]) == 0  # with BC(P), the default baseline
     out = capsys.readouterr().out
     assert "training the baseline BC(P) for the same 5 gradient steps" in out
     assert any(line.startswith("settings from the data: ") and "data (behaviour-preference spread" in line
@@ -56,3 +56,15 @@ def test_evaluate_adapts_on_a_coarser_lattice_and_looks_the_rest_up(dataset_file
     # By default: 21 preferences for two objectives, and never more than the evaluation has.
     assert len(_adaptation_preferences(2, None, evaluation_preferences(2))) == 21
     assert len(_adaptation_preferences(2, None, evaluation_preferences(2, 4))) == 5
+
+
+def test_no_baseline_without_evaluate_or_with_none(dataset_file, tmp_path, capsys):
+    args = ["--no-progress", "train", "--dataset", dataset_file, "--steps", "2", "--batch-size", "8"]
+    assert main([*args, "--output", str(tmp_path / "a")]) == 0
+    assert (
+        main([*args, "--evaluate", *FAST, "--adapt", "none", "--baseline", "none", "--output", str(tmp_path / "b")])
+        == 0
+    )
+    assert "training the baseline" not in capsys.readouterr().out
+    assert not (tmp_path / "a" / "bcp.zip").exists() and not (tmp_path / "b" / "bcp.zip").exists()
+    assert not (tmp_path / "b" / "front_bcp.json").exists()
