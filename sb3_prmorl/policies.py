@@ -279,8 +279,9 @@ class FlowActor(nn.Module):
         Both sit under Eq. 14's ``w_bc * eta``, where FQL trains the flow unweighted and weighs only the distillation.
         The two train disjoint networks, and the flow takes no gradient from the Q term, so for the flow the weight
         only scales its loss by a function of its own input ``(s, w, w_bc)``: the regression's minimiser, the data's
-        velocity field at each input, stays the same, and Adam cancels the constant eta. One per-sample term keeps
-        the actor loss and its logs the same for every regulariser.
+        velocity field at each input, stays the same (for a network that can fit it), and Adam cancels the constant
+        eta, all but the gradient-norm clip, which the two networks share. One per-sample term keeps the actor loss
+        and its logs the same for every regulariser.
         """
         noise = th.randn_like(actions)
         return self.flow.loss(actions, condition) + self.distillation_loss(condition, noise)
