@@ -59,5 +59,7 @@ def test_the_users_choice_wins(restore_threads, monkeypatch):
 def test_cli_option(restore_threads, capsys):
     from sb3_prmorl.cli import main
 
-    assert main(["train", "--threads", "0"]) == 2
-    assert capsys.readouterr().err.strip() == "sb3-prmorl train: error: the thread count must be >= 1, got 0"
+    with pytest.raises(SystemExit) as exit_info:  # the parser refuses it, in one line
+        main(["train", "--threads", "0"])
+    assert exit_info.value.code == 2
+    assert capsys.readouterr().err == "sb3-prmorl train: error: argument --threads: invalid positive int value: '0'\n"

@@ -20,14 +20,26 @@ def test_candidate_counts_while_evaluating_and_adapting(dataset_file, tmp_path, 
     monkeypatch.setattr(cli, "evaluate_pareto_front", recording_evaluate)
     monkeypatch.setattr(PRMORL, "adapt_weight", recording_adapt)
     run = tmp_path / "run"
-    args = ["--no-progress", "train", "--policy", "diffusion", "--dataset", dataset_file, "--steps", "2"]
+    args = [
+        "--no-progress",
+        "train",
+        "--policy",
+        "diffusion",
+        "--dataset",
+        dataset_file,
+        "--steps",
+        "2",
+        "--baseline",
+        "none",
+    ]
     counts = ["--diffusion-candidates", "3", "--diffusion-adapt-candidates", "2"]
     assert cli.main([*args, "--batch-size", "8", "--evaluate", *FAST, *counts, "--output", str(run)]) == 0
     assert seen == [("evaluate", 3), ("adapt", 2), ("evaluate", 3)]
     note = [line for line in capsys.readouterr().out.splitlines() if line.startswith("diffusion:")]
-    assert len(note) == 1 and "per state 3 to evaluate, 2 to adapt w_bc" in note[0] and "own count is 50," in note[0], (
-        note
-    )
+    assert note == [
+        "diffusion: candidate actions per state 3 to evaluate (--diffusion-candidates), 2 to adapt w_bc "
+        "(--diffusion-adapt-candidates); the model's own 50 would take about 8.4x and 10.0x the time"
+    ]
     assert PRMORL.load(run / "model.zip").n_action_candidates == 50
 
     seen.clear()
