@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import subprocess
 from collections.abc import Callable
 from typing import Any
@@ -91,19 +92,19 @@ def eval_speed_report() -> list[str]:
     """Environment steps per second of the batched 101 x 5 evaluation against one preference at a time."""
     rows = []
     for name, record in results("eval_speed"):
-        rates = record["env_steps_per_second_median"]
+        rates, seconds = record["env_steps_per_second_median"], statistics.median(record["seconds"]["batched"])
         rows.append([
             name, measured_on(record), record.get("policy") or "linear (no network)", precision(record.get("bf16")),
-            record.get("torch_threads", "-"), f"{rates['batched']:,.0f}", f"{rates['one_preference_at_a_time']:,.0f}",
-            f"{record['speedup_median']:.2f}",
+            record.get("torch_threads", "-"), record["max_steps"], f"{seconds:.2f}",
+            f"{rates['batched']:,.0f}", f"{rates['one_preference_at_a_time']:,.0f}", f"{record['speedup_median']:.2f}",
         ])  # fmt: skip
-    header = ["file", "measured", "policy", "precision", "threads", "batched env steps/s", "one preference at a time",
-              "speed-up"]  # fmt: skip
+    header = ["file", "measured", "policy", "precision", "threads", "max steps", "batched s", "batched env steps/s",
+              "one preference at a time", "speed-up"]  # fmt: skip
     return [
         "# Evaluation speed",
         "",
         "Made by `python benchmarks/measurement_report.py eval_speed` from the files of `benchmarks/eval_speed.py` "
-        "here. MO-HalfCheetah-v2, 101 preferences x 5 episodes of up to 200 steps; medians over the repeats.",
+        "here. MO-HalfCheetah-v2, 101 preferences x 5 episodes of up to 'max steps' steps; medians over the repeats.",
         "",
         *table(header, rows),
     ]
