@@ -162,3 +162,26 @@ def save_rollout_d4rl(
         next_qpos=rows["nqpos"] if with_next_qpos else None,
         env_id=env_id,
     )
+
+
+def random_halfcheetah_d4rl(
+    path: Path, n: int, episode_length: int, with_next_observations: bool = True, seed: int = 0
+) -> Path:
+    """
+    A D4RL-style file of ``n`` random HalfCheetah-shaped steps (17 observations, 6 actions, 9 qpos and qvel) in
+    episodes of ``episode_length`` steps that end at a time limit; ``path``'s name may tell the body, or not.
+    """
+    from sb3_prmorl.data.d4rl import save_d4rl
+
+    rng = np.random.default_rng(seed)
+    return save_d4rl(
+        path,
+        observations=rng.normal(size=(n, 17)),
+        actions=rng.uniform(-1, 1, size=(n, 6)),
+        rewards=rng.normal(size=n),
+        terminals=np.zeros(n, bool),
+        timeouts=np.arange(n) % episode_length == episode_length - 1,
+        qpos=rng.normal(size=(n, 9)),
+        qvel=rng.normal(size=(n, 9)),
+        next_observations=rng.normal(size=(n, 17)) if with_next_observations else None,
+    )

@@ -8,10 +8,9 @@ import pytest
 
 from sb3_prmorl.data import DatasetError
 from sb3_prmorl.data.d4morl import save_d4morl
-from sb3_prmorl.data.d4rl import save_d4rl
 from sb3_prmorl.data.hdf5 import save_dataset
 from sb3_prmorl.data.loading import detect_format, load_dataset
-from tests._data_helpers import assert_same_data, random_dataset
+from tests._data_helpers import assert_same_data, random_dataset, random_halfcheetah_d4rl
 
 
 def test_own_hdf5_and_d4morl_pickle_whatever_the_extension(tmp_path):
@@ -25,19 +24,7 @@ def test_own_hdf5_and_d4morl_pickle_whatever_the_extension(tmp_path):
 
 
 def test_d4rl_hdf5(tmp_path):
-    rng = np.random.default_rng(0)
-    n = 8
-    path = save_d4rl(
-        tmp_path / "halfcheetah-medium-v2.hdf5",
-        observations=rng.normal(size=(n, 17)),
-        actions=rng.uniform(-1, 1, size=(n, 6)),
-        rewards=rng.normal(size=n),
-        terminals=np.zeros(n, bool),
-        timeouts=np.arange(n) == n - 1,
-        qpos=rng.normal(size=(n, 9)),
-        qvel=rng.normal(size=(n, 9)),
-        next_observations=rng.normal(size=(n, 17)),
-    )
+    path = random_halfcheetah_d4rl(tmp_path / "halfcheetah-medium-v2.hdf5", n=8, episode_length=8)
     assert detect_format(path) == "d4rl"
     dataset = load_dataset(path, env_id="HalfCheetah-v5")
     assert dataset.n_objectives == 2 and dataset.env_id == "HalfCheetah-v5"
