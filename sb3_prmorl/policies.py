@@ -230,7 +230,7 @@ class FlowActor(nn.Module):
     :param action_dim: action size
     :param n_steps: Euler steps of the flow's sampler
     :param hidden_dim: width of the velocity network and of the one-step policy
-    :param n_layers: depth of both (Mish)
+    :param n_layers: depth of both (GELU)
     """
 
     def __init__(
@@ -239,7 +239,7 @@ class FlowActor(nn.Module):
         super().__init__()
         self.action_dim = action_dim
         self.flow = FlowMatching(condition_dim, action_dim, n_steps, hidden_dim, n_layers)
-        self.one_step = mlp(condition_dim + action_dim, action_dim, (hidden_dim,) * n_layers, Mish)
+        self.one_step = mlp(condition_dim + action_dim, action_dim, (hidden_dim,) * n_layers, nn.GELU)
 
     @property
     def n_steps(self) -> int:
@@ -267,9 +267,12 @@ class FlowActor(nn.Module):
 
     def distillation_loss(self, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
         """Per-sample ``||mu(s, z) - flow(s, z)||^2`` (mean over action dimensions), the flow's output detached."""
+        return self._distillation_loss(self.one_step_actions(condition, noise), condition, noise)
+
+    def _distillation_loss(self, one_step_actions: th.Tensor, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
         with th.no_grad():
             target = self.flow.sample(condition, noise)
-        return (self.one_step_actions(condition, noise) - target).pow(2).mean(dim=1)
+        return (one_step_actions - target).pow(2).mean(dim=1)
 
     def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """
@@ -283,8 +286,21 @@ class FlowActor(nn.Module):
         eta, all but the gradient-norm clip, which the two networks share. One per-sample term keeps the actor loss
         and its logs the same for every regulariser.
         """
+        return self.actions_and_bc_loss(condition, actions)[1]
+
+    def actions_and_bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """
+        The actor update's two inputs from one pass of ``mu``, as FQL takes them: the clipped action
+        ``mu(s, z)`` for the Q term and :meth:`bc_loss` with the same ``z`` for the distillation (unclipped).
+
+        :param condition: shape ``(batch, condition_dim)``
+        :param actions: the data's actions, shape ``(batch, action_dim)``
+        :return: the policy's actions ``(batch, action_dim)`` and the per-sample loss ``(batch,)``
+        """
         noise = th.randn_like(actions)
-        return self.flow.loss(actions, condition) + self.distillation_loss(condition, noise)
+        one_step_actions = self.one_step_actions(condition, noise)
+        bc_loss = self.flow.loss(actions, condition) + self._distillation_loss(one_step_actions, condition, noise)
+        return one_step_actions.clamp(-1.0, 1.0), bc_loss
 
 
 class OfflineMOPolicy(BasePolicy):
@@ -466,6 +482,14 @@ class PRMORLPolicy(OfflineMOPolicy):
         """Next actions for the critic target, from the target actor."""
         return self.actor_target.sample(conditions)
 
+    def actions_and_bc_loss(self, conditions: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """
+        The actor update's inputs: the actor's actions for the Q term and its per-sample behaviour-cloning loss
+        against the data's ``actions``. The two are independent here; a policy whose BC term reuses the acting
+        pass (Flow) shares it.
+        """
+        return self.actor.sample(conditions), self.actor.bc_loss(conditions, actions)
+
 
 class MSEPolicy(PRMORLPolicy):
     """
@@ -606,7 +630,7 @@ class FlowPolicy(PRMORLPolicy):
     """
     PRMORL with a flow regulariser after Flow Q-learning (FQL; Park, Li and Levine, ICML 2025), a departure from
     the paper: a behaviour flow learned by flow matching (10 Euler steps) and a one-step policy ``mu(s, w_hat, z)``
-    distilled from it, both 3 x 256 Mish on ``[state, preference features]``. The Q term and acting use ``mu``
+    distilled from it, both 3 x 256 GELU (FQL's activation) on ``[state, preference features]``. The Q term and acting use ``mu``
     alone: one forward pass per state, at ``z = 0`` when deterministic and ``z ~ N(0, I)`` otherwise. The behaviour
     term ``L_bc`` is the flow-matching loss plus the distillation loss ``||mu(s, z) - flow(s, z)||^2``.
     """
@@ -619,3 +643,7 @@ class FlowPolicy(PRMORLPolicy):
     single_preference_bc_scale = 1.0
     # FQL updates its actor at every critic step; so do the MSE and Diffusion defaults here.
     default_policy_delay = 1
+
+    def actions_and_bc_loss(self, conditions: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        # One pass of mu serves the Q term and the distillation, for the same noise (FQL's actor loss).
+        return self.actor.actions_and_bc_loss(conditions, actions)

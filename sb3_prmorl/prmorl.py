@@ -394,14 +394,14 @@ class PRMORL(OfflineMOAlgorithm):
 
     def _actor_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """Eq. 14: ``mean[-(1 - w_bc) lambda w . Q(s, pi) + w_bc eta L_bc]``, with its BC term and lambda."""
-        policy_actions = self.actor.sample(conditions)
+        policy_actions, bc_loss = self.policy.actions_and_bc_loss(conditions, batch.actions)
         # The first critic scores the actor (TD3+BC); its weights get no gradient from this loss.
         q_policy = self.critic(
             self.policy.critic_input(conditions, policy_actions), members=slice(0, 1), detach_params=True
         )[0].float()
         utility = (q_policy * batch.preferences).sum(dim=1)
         scale = 1.0 / utility.abs().mean().detach().clamp_min(1e-8)
-        bc_loss = self.actor.bc_loss(conditions, batch.actions).float()
+        bc_loss = bc_loss.float()
         bc_weight = batch.bc_weights.squeeze(1)
         loss = (-(1.0 - bc_weight) * scale * utility + bc_weight * self.resolved_bc_scale * bc_loss).mean()
         return loss, bc_loss.detach().mean(), scale

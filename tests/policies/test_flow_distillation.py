@@ -67,3 +67,24 @@ def test_flow_matching_loss_by_hand():
     path = (1.0 - t) * z + t * a
     expected = ((c - path + t - (a - z)) ** 2).mean(axis=1)
     np.testing.assert_allclose(actor.flow.loss(actions, condition, noise, times).numpy(), expected, rtol=1e-6)
+
+
+class ScaledNoise(nn.Module):
+    """A one-step policy ``mu(c, z) = 0.1 z``: its action gives back the noise it was fed."""
+
+    def forward(self, inputs: th.Tensor) -> th.Tensor:
+        return 0.1 * inputs[:, -2:]
+
+
+def test_the_q_term_action_and_the_distillation_come_from_the_same_noise():
+    # FQL's actor loss: one pass of mu(s, z) is both the action the critic scores and the distilled output.
+    th.manual_seed(0)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1)
+    actor.flow.velocity = KnownVelocity()
+    actor.one_step = ScaledNoise()
+    actor.flow.loss = lambda actions, condition: th.zeros(len(actions))  # leave the distillation alone
+    condition = th.randn(64, 2)
+    actions, bc_loss = actor.actions_and_bc_loss(condition, th.zeros(64, 2))
+    noise = actions.numpy() / 0.1
+    expected = ((actions.numpy() - euler_by_hand(noise, condition.numpy())) ** 2).mean(axis=1)
+    np.testing.assert_allclose(bc_loss.numpy(), expected, rtol=1e-5, atol=1e-7)
