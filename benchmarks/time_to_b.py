@@ -44,7 +44,7 @@ from sb3_prmorl.cli import behaviour_row
 from sb3_prmorl.precision import bf16_is_fast
 from sb3_prmorl.preferences import evaluation_preferences
 
-POLICIES = ("MSEPolicy", "CVAEPolicy", "DiffusionPolicy")
+POLICIES = tuple(PRMORL.policy_aliases)
 
 
 def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace) -> dict:
