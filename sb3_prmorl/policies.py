@@ -20,7 +20,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_prmorl.activations import Mish, mish
+from sb3_prmorl.activations import mish
 from sb3_prmorl.diffusion import GaussianDiffusion
 from sb3_prmorl.flow import FlowMatching
 from sb3_prmorl.safe_pickle import load_policy
@@ -231,14 +231,22 @@ class FlowActor(nn.Module):
     :param n_steps: Euler steps of the flow's sampler
     :param hidden_dim: width of the velocity network and of the one-step policy
     :param n_layers: depth of both (GELU)
+    :param prediction: what the flow's network outputs, ``"action"`` or FQL's ``"velocity"``
+        (:class:`~sb3_prmorl.flow.FlowMatching`)
     """
 
     def __init__(
-        self, condition_dim: int, action_dim: int, n_steps: int = 10, hidden_dim: int = 256, n_layers: int = 3
+        self,
+        condition_dim: int,
+        action_dim: int,
+        n_steps: int = 10,
+        hidden_dim: int = 256,
+        n_layers: int = 3,
+        prediction: str = "action",
     ) -> None:
         super().__init__()
         self.action_dim = action_dim
-        self.flow = FlowMatching(condition_dim, action_dim, n_steps, hidden_dim, n_layers)
+        self.flow = FlowMatching(condition_dim, action_dim, n_steps, hidden_dim, n_layers, prediction=prediction)
         self.one_step = mlp(condition_dim + action_dim, action_dim, (hidden_dim,) * n_layers, nn.GELU)
 
     @property
@@ -629,10 +637,11 @@ class DiffusionPolicy(PRMORLPolicy):
 class FlowPolicy(PRMORLPolicy):
     """
     PRMORL with a flow regulariser after Flow Q-learning (FQL; Park, Li and Levine, ICML 2025), a departure from
-    the paper: a behaviour flow learned by flow matching (10 Euler steps) and a one-step policy ``mu(s, w_hat, z)``
-    distilled from it, both 3 x 256 GELU (FQL's activation) on ``[state, preference features]``. The Q term and acting use ``mu``
-    alone: one forward pass per state, at ``z = 0`` when deterministic and ``z ~ N(0, I)`` otherwise. The behaviour
-    term ``L_bc`` is the flow-matching loss plus the distillation loss ``||mu(s, z) - flow(s, z)||^2``.
+    the paper: a behaviour flow learned by flow matching (10 Euler steps; its network predicts the clean action) and
+    a one-step policy ``mu(s, w_hat, z)`` distilled from it, both 3 x 256 GELU (FQL's activation) on ``[state,
+    preference features]``. The Q term and acting use ``mu`` alone: one forward pass per state, at ``z = 0`` when
+    deterministic and ``z ~ N(0, I)`` otherwise. The behaviour term ``L_bc`` is the flow-matching loss plus the
+    distillation loss ``||mu(s, z) - flow(s, z)||^2``.
     """
 
     actor_class = FlowActor

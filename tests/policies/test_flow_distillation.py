@@ -27,7 +27,7 @@ def euler_by_hand(noise: np.ndarray, condition: np.ndarray) -> np.ndarray:
 
 def test_distillation_loss_is_the_distance_to_the_flow_output_for_the_same_noise():
     th.manual_seed(0)
-    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1, prediction="velocity")
     actor.flow.velocity = KnownVelocity()
     # Conditions and noise large enough that some chains end beyond the clip.
     condition = th.tensor([[0.3, -0.2], [1.5, 0.1], [-2.0, 0.4]])
@@ -55,7 +55,7 @@ def test_no_gradient_runs_through_the_euler_chain():
 
 def test_flow_matching_loss_by_hand():
     th.manual_seed(0)
-    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1, prediction="velocity")
     actor.flow.velocity = KnownVelocity()
     condition = th.tensor([[0.3, -0.2], [1.5, 0.1]])
     actions, noise, times = (
@@ -67,6 +67,24 @@ def test_flow_matching_loss_by_hand():
     path = (1.0 - t) * z + t * a
     expected = ((c - path + t - (a - z)) ** 2).mean(axis=1)
     np.testing.assert_allclose(actor.flow.loss(actions, condition, noise, times).numpy(), expected, rtol=1e-6)
+    # The action form regresses the network's output on the data action itself.
+    actor.flow.prediction = "action"
+    expected = ((c - path + t - a) ** 2).mean(axis=1)
+    np.testing.assert_allclose(actor.flow.loss(actions, condition, noise, times).numpy(), expected, rtol=1e-6)
+
+
+def test_the_action_form_integrates_the_velocity_of_its_predicted_action():
+    # Output a_hat(x, t, c) = c - x + t, taken as the clean action: velocity (a_hat - x) / (1 - t).
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1, prediction="action")
+    actor.flow.velocity = KnownVelocity()
+    condition = th.tensor([[0.3, -0.2], [0.5, 0.1]])
+    noise = th.tensor([[0.5, -1.0], [0.2, 0.3]])
+    x, c = noise.numpy().copy(), condition.numpy()
+    for k in range(N_STEPS):
+        t = k / N_STEPS
+        x = x + ((c - x + t) - x) / (1.0 - t) / N_STEPS
+    with th.no_grad():
+        np.testing.assert_allclose(actor.flow.sample(condition, noise).numpy(), np.clip(x, -1, 1), rtol=1e-5)
 
 
 class ScaledNoise(nn.Module):
@@ -79,7 +97,7 @@ class ScaledNoise(nn.Module):
 def test_the_q_term_action_and_the_distillation_come_from_the_same_noise():
     # FQL's actor loss: one pass of mu(s, z) is both the action the critic scores and the distilled output.
     th.manual_seed(0)
-    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1)
+    actor = FlowActor(condition_dim=2, action_dim=2, n_steps=N_STEPS, hidden_dim=4, n_layers=1, prediction="velocity")
     actor.flow.velocity = KnownVelocity()
     actor.one_step = ScaledNoise()
     actor.flow.loss = lambda actions, condition: th.zeros(len(actions))  # leave the distillation alone

@@ -1,5 +1,6 @@
 """The Flow policy's behaviour flow learns a two-mode action distribution that a squared-error fit averages away."""
 
+import pytest
 import torch as th
 
 from sb3_prmorl.policies import FlowActor, MSEActor
@@ -29,10 +30,13 @@ def mass(actions: th.Tensor) -> tuple[float, float, float]:
     )
 
 
-def test_flow_and_one_step_policy_reproduce_both_modes():
+@pytest.mark.parametrize("prediction", ["action", "velocity"])
+def test_flow_and_one_step_policy_reproduce_both_modes(prediction):
     th.manual_seed(0)
-    actor = FlowActor(condition_dim=1, action_dim=1, n_steps=10, hidden_dim=64, n_layers=2)
-    fit(actor)
+    actor = FlowActor(condition_dim=1, action_dim=1, n_steps=10, hidden_dim=64, n_layers=2, prediction=prediction)
+    # The action form weighs the late, mode-splitting part of the path less and needs more steps (at 400, 0.35 and
+    # 0.46 of the samples at the modes, 0.11 between them).
+    fit(actor, steps=800)
     condition = th.zeros(N_SAMPLES, 1)
     with th.no_grad():
         flow_actions = actor.flow.sample(condition)
