@@ -39,7 +39,6 @@ from core import DATASETS, METHODS, RESULTS, CellStore, Timer, add_thread_option
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data import MODataset
-from sb3_prmorl.preferences import behaviour_preferences
 from sb3_prmorl.rollout import run_episodes
 
 D3RLPY = "d3rlpy-td3bc"
@@ -49,13 +48,18 @@ GAMMA = 0.99
 
 def own_preference(dataset: MODataset) -> np.ndarray:
     """The data's own trade-off: the mean approximate behaviour preference ``R / |R|_1`` of its trajectories."""
-    return behaviour_preferences(dataset.trajectory_returns()).mean(axis=0)
+    return dataset.estimated_preferences().mean(axis=0)
+
+
+def trajectory_ends(dataset: MODataset) -> np.ndarray:
+    """The index of each trajectory's last transition."""
+    return dataset.trajectory_starts + np.asarray(dataset.trajectory_lengths) - 1
 
 
 def data_summary(dataset: MODataset, preference: np.ndarray) -> dict[str, Any]:
     """``w . R`` of the data's trajectories (mean, std, count) and the share of them that fell."""
     utilities = dataset.trajectory_returns() @ preference
-    ends = np.cumsum(dataset.trajectory_lengths) - 1
+    ends = trajectory_ends(dataset)
     return {
         "preference": preference.round(4).tolist(),
         "utility_mean": float(utilities.mean()),
@@ -129,7 +133,7 @@ class D3rlpyLearner:
             ) from error
         self.d3rlpy = d3rlpy
         ends = np.zeros(len(dataset.actions), dtype=bool)
-        ends[np.cumsum(dataset.trajectory_lengths) - 1] = True
+        ends[trajectory_ends(dataset)] = True
         terminals = np.asarray(dataset.terminals, dtype=bool)
         # d3rlpy cuts episodes at terminals and timeouts: every trajectory end that is not a fall is a timeout.
         self.transitions = d3rlpy.dataset.MDPDataset(
@@ -194,7 +198,7 @@ def evaluate(learner: Any, env_id: str, preference: np.ndarray, n_episodes: int)
     learner.prepare(preference)
     batch = run_episodes(env_id, lambda obs, idx: learner.act(obs, preference), np.arange(n_episodes), record=True)
     starts = np.stack([episode["observations"][0] for episode in batch.trajectories])
-    start_actions = learner.act(starts, preference)
+    start_actions = np.stack([episode["actions"][0] for episode in batch.trajectories])
     discounted = [
         float((episode["rewards"] @ preference) @ GAMMA ** np.arange(len(episode["rewards"])))
         for episode in batch.trajectories

@@ -10,9 +10,10 @@ The network can output that velocity (FQL's form, ``prediction="velocity"``) or 
 regression has the same minimiser. They learn at different speeds. The velocity target ``x_1 - x_0`` carries the
 full noise ``x_0`` in it, and the action's dependence on the condition is a small part of it; the action target is
 the data action itself, and at ``t = 0`` its regression is plain behaviour cloning of the conditional mean. On the
-D4MORL HalfCheetah amateur data, after 3,000 steps, the action form's Euler output at ``z = 0`` is as close to the
-data actions as a squared-error MLP's (0.0105 against 0.0091; the velocity form 0.0135), and it responds to the
-preference as much (0.0115 against 0.011; the velocity form 0.0029, a fourth).
+D4MORL HalfCheetah amateur data, after 3,000 behaviour-cloning steps, the action form's Euler output at ``z = 0``
+is nearly as close to the data actions as a squared-error MLP's (0.0106 against 0.0091; the velocity form 0.0135),
+and it responds to the preference as much (0.0115 against 0.0115; the velocity form 0.0028, a fourth):
+``benchmarks/flow_prediction.py``.
 """
 
 from __future__ import annotations

@@ -232,9 +232,12 @@ class PRMORL(OfflineMOAlgorithm):
             kwargs["actor_kwargs"] = {"n_steps": self.n_diffusion_steps}
         elif issubclass(self.policy_class, FlowPolicy):
             kwargs["actor_kwargs"] = {"n_steps": self.n_flow_steps}
-        # policy_kwargs' actor settings add to the step count rather than drop it.
         actor_kwargs = {**kwargs.get("actor_kwargs", {}), **self.policy_kwargs.get("actor_kwargs", {})}
-        return {**kwargs, **self.policy_kwargs, **({"actor_kwargs": actor_kwargs} if actor_kwargs else {})}
+        kwargs.update(self.policy_kwargs)
+        if actor_kwargs:
+            # policy_kwargs' actor settings add to the step count rather than drop it.
+            kwargs["actor_kwargs"] = actor_kwargs
+        return kwargs
 
     def _buffer_kwargs(self) -> dict[str, Any]:
         return {"bc_weight_min": self.bc_weight_min}
