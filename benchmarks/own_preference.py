@@ -10,7 +10,7 @@ whether the critic saw it coming.
 
 - PRMORL methods (names of the benchmark registry, e.g. ``mse-defaults``, ``mse-paper``) train as PRMORL always
   does, on the vector rewards; at each checkpoint ``w_bc`` is adapted at ``w`` (Algorithm 2, seed 0), and the value
-  is ``w . Q(s_0, pi(s_0))`` of the first critic.
+  is ``w . Q(s_0, pi(s_0))`` of the pessimistic critic (``PRMORL.predict_values``).
 - ``d3rlpy-td3bc`` is d3rlpy's ``TD3PlusBC`` as its D4RL reproduction script sets it (standardised observations,
   alpha 2.5, actor every 2 steps, batch 256), trained on the rewards scalarised at ``w``; its value is
   ``predict_value(s_0, pi(s_0))``.
@@ -103,14 +103,10 @@ class PRMORLLearner:
         rows = np.repeat(preference[None].astype(np.float32), len(observations), axis=0)
         return self.model.predict_batch(observations, rows, np.full(len(observations), self.bc_weight, np.float32))
 
-    @th.no_grad()
     def value(self, observations: np.ndarray, actions: np.ndarray, preference: np.ndarray) -> np.ndarray:
-        policy = self.model.policy
-        states = policy.normalize_observation(th.as_tensor(observations, dtype=th.float32))
-        preferences = th.as_tensor(preference, dtype=th.float32).expand(len(states), -1)
-        conditions = self.model._conditions(states, preferences, th.full((len(states), 1), self.bc_weight))
-        q = policy.critic(policy.critic_input(conditions, th.as_tensor(actions, dtype=th.float32)))[0].float()
-        return (q * preferences).sum(dim=1).numpy()
+        rows = np.repeat(preference[None].astype(np.float32), len(observations), axis=0)
+        weights = np.full(len(observations), self.bc_weight, np.float32)
+        return self.model.predict_values(observations, actions, rows, weights) @ preference
 
     def save(self, path: Path) -> None:
         self.model.save(path)

@@ -452,6 +452,37 @@ class PRMORL(OfflineMOAlgorithm):
         # w_bc stays that of the target preference, which adaptation tuned it for.
         return self._act_batch(observations, self.acting_preferences(preferences), conditions, deterministic)
 
+    def predict_values(
+        self,
+        observations: np.ndarray,
+        actions: np.ndarray,
+        preferences: np.ndarray,
+        bc_weights: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """
+        The critic's vector value ``Q(s, a, w_hat)`` of state-action pairs: of the ensemble's critics, the one
+        whose scalarised value ``w . Q`` is the smallest, as the critic target takes it. For diagnosis (does the
+        critic foresee the returns that follow?), not for acting.
+
+        :param observations: raw observations, shape ``(batch, obs_dim)``
+        :param actions: actions in the env's bounds, shape ``(batch, act_dim)``
+        :param preferences: simplex rows, shape ``(batch, n_objectives)``
+        :param bc_weights: behaviour-cloning weights, shape ``(batch,)``; ``None``: :meth:`bc_weights_for`
+        :return: one value per objective, shape ``(batch, n_objectives)``, float32
+        """
+        if bc_weights is None:
+            bc_weights = self.bc_weights_for(preferences)
+        self.policy.set_training_mode(False)
+        with th.no_grad():
+            obs = th.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
+            prefs = th.as_tensor(np.asarray(preferences, dtype=np.float32), device=self.device)
+            weights = th.as_tensor(np.asarray(bc_weights, dtype=np.float32), device=self.device)
+            scaled = th.as_tensor(self.policy.scale_action(np.asarray(actions, dtype=np.float32)), device=self.device)
+            conditions = self._conditions(self.policy.normalize_observation(obs), prefs, weights)
+            values = self.critic(self.policy.critic_input(conditions, scaled)).float()
+            pessimistic = (values * prefs).sum(dim=-1).argmin(dim=0)
+            return values[pessimistic, th.arange(len(obs), device=self.device)].cpu().numpy()
+
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """
         The w_bc used for each preference: ``bc_weight`` if given, else the adapted weights of
