@@ -318,6 +318,12 @@ METHODS: dict[str, Method] = {
             ("flow", "Flow", "FlowPolicy"),
         )
     },
+    # The critic's value at the first state was a tenth of the discounted return that followed on MOSB Hopper at
+    # 5k steps (benchmarks/preference_sweep.py): with tau 0.005 the target network takes about 1 / tau steps per
+    # Bellman backup, so 5k steps see some 25 steps ahead, too few to foresee a fall. tau 0.05 backs up 10x faster.
+    "flow-defaults-tau0.05": Method(
+        "PRMORL Flow, library defaults, tau 0.05", PRMORL, "FlowPolicy", "flow", {"tau": 0.05}, library_defaults=True
+    ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),
