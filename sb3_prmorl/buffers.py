@@ -16,11 +16,46 @@ class PreferenceBatch(NamedTuple):
 
     observations: th.Tensor  #: normalised states
     actions: th.Tensor  #: data actions, scaled to [-1, 1]
-    next_observations: th.Tensor  #: normalised next states
-    rewards: th.Tensor  #: raw vector rewards, ``(batch, n_objectives)``
-    dones: th.Tensor  #: 1.0 for true terminals (no bootstrapping), ``(batch, 1)``
+    next_observations: th.Tensor  #: normalised states to bootstrap from (``n_steps`` ahead, or the last one)
+    rewards: th.Tensor  #: raw vector rewards (their discounted sum over ``n_steps``), ``(batch, n_objectives)``
+    dones: th.Tensor  #: 1.0 where those steps end in a true terminal (no bootstrapping), ``(batch, 1)``
+    discounts: th.Tensor  #: the discount of the bootstrapped value, ``gamma ** steps``, ``(batch, 1)``
     preferences: th.Tensor  #: target preferences w drawn from P(w | tau), ``(batch, n_objectives)``
     bc_weights: th.Tensor  #: w_bc drawn from U(w_bc_min, 1), ``(batch, 1)``
+
+
+def n_step_transitions(
+    dataset: MODataset, n_steps: int, gamma: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Each transition's ``n_steps``-step critic target along its own trajectory: from transition ``t``, the
+    ``m = min(n_steps, steps left in its trajectory)`` rewards ``sum_k gamma^k r_{t+k}``, the state after them,
+    whether they end in a true terminal (a fall, not a time limit), and the discount ``gamma^m`` of the value
+    bootstrapped there. The later steps follow the data's actions, uncorrected, as SB3's ``NStepReplayBuffer``
+    does: the target mixes the behaviour's returns into the policy's, and propagates values ``n_steps`` times
+    faster per backup.
+
+    :param dataset: the offline data
+    :param n_steps: the look-ahead, >= 1 (1: the one-step transitions themselves)
+    :param gamma: the discount factor
+    :return: rewards ``(N, n_objectives)``, next observations ``(N, obs_dim)``, terminals ``(N,)`` and
+        discounts ``(N,)``
+    """
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
+    lengths = np.asarray(dataset.trajectory_lengths)
+    ids = dataset.trajectory_ids()
+    steps = np.arange(dataset.n_transitions)
+    left = dataset.trajectory_starts[ids] + lengths[ids] - steps  # steps from t to its trajectory's end, t included
+    taken = np.minimum(int(n_steps), left)
+    rewards = np.zeros(dataset.rewards.shape, dtype=np.float64)
+    for k in range(int(n_steps)):
+        within = (k < taken)[:, None]
+        rewards += np.where(within, gamma**k * dataset.rewards[np.minimum(steps + k, len(steps) - 1)], 0.0)
+    last = steps + taken - 1
+    return rewards, dataset.next_observations[last], np.asarray(dataset.terminals)[last], gamma**taken
 
 
 class OfflineMOBuffer:
@@ -39,6 +74,9 @@ class OfflineMOBuffer:
     :param use_dataset_preferences: take the behaviour preferences stored in the dataset instead of the
         ``R(tau) / ||R(tau)||_1`` estimate (the paper's setting assumes they are unknown)
     :param seed: seed of the buffer's own random generator
+    :param n_steps: the transitions' critic targets look this many steps ahead along their trajectory
+        (:func:`n_step_transitions`); 1 is the one-step target
+    :param gamma: the discount of those steps
     """
 
     def __init__(
@@ -51,6 +89,8 @@ class OfflineMOBuffer:
         bc_weight_min: float = 0.2,
         use_dataset_preferences: bool = False,
         seed: int | None = None,
+        n_steps: int = 1,
+        gamma: float = 0.99,
     ) -> None:
         if not 0.0 <= bc_weight_min <= 1.0:
             raise ValueError(f"bc_weight_min must lie in [0, 1], got {bc_weight_min}")
@@ -74,11 +114,14 @@ class OfflineMOBuffer:
         def tensor(array: np.ndarray) -> th.Tensor:
             return th.as_tensor(np.ascontiguousarray(array, dtype=np.float32), device=self.device)
 
+        rewards, next_observations, terminals, discounts = n_step_transitions(dataset, n_steps, gamma)
+        self.n_steps = n_steps
         self.observations = tensor((dataset.observations - obs_mean) / obs_std)
-        self.next_observations = tensor((dataset.next_observations - obs_mean) / obs_std)
+        self.next_observations = tensor((next_observations - obs_mean) / obs_std)
         self.actions = tensor(2.0 * (dataset.actions - low) / (high - low) - 1.0)
-        self.rewards = tensor(dataset.rewards)
-        self.dones = tensor(dataset.terminals.reshape(-1, 1))
+        self.rewards = tensor(rewards)
+        self.dones = tensor(terminals.reshape(-1, 1))
+        self.discounts = tensor(discounts.reshape(-1, 1))
         self.trajectory_ids = th.as_tensor(dataset.trajectory_ids(), device=self.device)
         self.trajectory_preferences = tensor(trajectory_preferences)
         self.generator = th.Generator(device=self.device)
@@ -118,6 +161,7 @@ class OfflineMOBuffer:
             next_observations=self.next_observations[indices],
             rewards=self.rewards[indices],
             dones=self.dones[indices],
+            discounts=self.discounts[indices],
             preferences=preferences,
             bc_weights=bc_weights,
         )

@@ -76,6 +76,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of target networks
     :param gamma: discount factor
+    :param n_steps: the critic targets look this many steps ahead along the data's trajectories (SB3's
+        ``n_steps``, see :func:`~sb3_prmorl.buffers.n_step_transitions`); 1 is the one-step target
     :param theta: PrefID threshold of the buffer's ``P(w | tau)``; ``None`` leaves it to a subclass to choose
         from the data before the buffer is built
     :param use_dataset_preferences: sample around the dataset's stored behaviour preferences instead of the
@@ -105,6 +107,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
+        n_steps: int = 1,
         theta: float | None = 0.0,
         use_dataset_preferences: bool = False,
         use_bf16: bool | None = False,
@@ -119,6 +122,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
                 raise ValueError("lr_decay_steps needs a float learning_rate, not a schedule")
             if lr_decay_steps < 1:
                 raise ValueError(f"lr_decay_steps must be >= 1 or None, got {lr_decay_steps}")
+        if int(n_steps) != n_steps or n_steps < 1:
+            raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
         self.lr_decay_steps = lr_decay_steps
         super().__init__(
             policy,
@@ -129,6 +134,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,
+            n_steps=int(n_steps),
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
@@ -250,6 +256,8 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             theta=self.theta,
             use_dataset_preferences=self.use_dataset_preferences,
             seed=self.seed,
+            n_steps=self.n_steps,
+            gamma=self.gamma,
             **self._buffer_kwargs(),
         )
 

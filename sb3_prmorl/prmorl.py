@@ -55,6 +55,11 @@ class PRMORL(OfflineMOAlgorithm):
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of the target networks
     :param gamma: discount factor (0.995 suits 500-step episodes)
+    :param n_steps: the critic targets sum this many rewards along the data's trajectories before they bootstrap
+        (SB3's ``n_steps``; :func:`~sb3_prmorl.buffers.n_step_transitions`). With the target network's Polyak
+        rate ``tau``, values reach about ``n_steps / tau`` steps ahead per ``1 / tau`` gradient steps, so more
+        steps let a short run's critic foresee a fall; the later steps follow the data's actions. 1: the paper's
+        one-step target
     :param theta: PrefID filtering threshold of ``P(w | tau)``: 0 trains each transition at its trajectory's
         behaviour preference only, >= 0.5 at any preference. ``None`` (the default) chooses it from the data
         (:mod:`sb3_prmorl.settings_from_data`): 1 on single-preference data, 0 on multi-preference data
@@ -124,6 +129,7 @@ class PRMORL(OfflineMOAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
+        n_steps: int = 1,
         theta: float | None = None,
         bc_scale: float | None = None,
         bc_weight_min: float = DEFAULT_BC_WEIGHT_MIN,
@@ -164,6 +170,7 @@ class PRMORL(OfflineMOAlgorithm):
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,
+            n_steps=n_steps,
             theta=theta,
             use_dataset_preferences=use_dataset_preferences,
             use_bf16=use_bf16,
@@ -379,7 +386,8 @@ class PRMORL(OfflineMOAlgorithm):
     @th.no_grad()
     def _critic_target(self, batch: PreferenceBatch) -> th.Tensor:
         """
-        The vector target ``y = r + gamma (1 - terminal) Q'(s', a')`` of every sample, with ``a'`` from the target
+        The vector target ``y = r + gamma (1 - terminal) Q'(s', a')`` of every sample (with ``n_steps``, the
+        discounted rewards of those steps and ``gamma ** n_steps``), with ``a'`` from the target
         actor and ``Q'`` the whole vector of the target critic whose scalarised value ``w . Q'`` is the smallest.
 
         :return: shape ``(batch, n_objectives)``
@@ -389,7 +397,7 @@ class PRMORL(OfflineMOAlgorithm):
         next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions)).float()
         pessimistic = (next_values * batch.preferences).sum(dim=-1).argmin(dim=0)
         next_value = next_values[pessimistic, th.arange(len(pessimistic), device=self.device)]
-        return batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
+        return batch.rewards + batch.discounts * (1.0 - batch.dones) * next_value
 
     def _critic_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """The critics' squared error against :meth:`_critic_target`, and their mean Q."""

@@ -56,6 +56,8 @@ class MOCQL(OfflineMOAlgorithm):
     :param batch_size: transitions per gradient step
     :param tau: Polyak rate of the target critic
     :param gamma: discount factor
+    :param n_steps: the critic targets look this many steps ahead along the data's trajectories (SB3's
+        ``n_steps``, see :func:`~sb3_prmorl.buffers.n_step_transitions`); 1 is the one-step target
     :param theta: PrefID threshold of ``P(w | tau)`` (0: the behaviour preference; >= 0.5: the whole simplex)
     :param cql_alpha: weight of the conservative penalty (the paper tunes it in {1, 2, 5, 10, 20})
     :param n_sampled_actions: actions of each kind (uniform, policy at s, policy at s') in the logsumexp
@@ -96,6 +98,7 @@ class MOCQL(OfflineMOAlgorithm):
         batch_size: int = 256,
         tau: float = 0.005,
         gamma: float = 0.995,
+        n_steps: int = 1,
         theta: float = 1.0,
         cql_alpha: float = 5.0,
         n_sampled_actions: int = 10,
@@ -121,6 +124,7 @@ class MOCQL(OfflineMOAlgorithm):
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,
+            n_steps=n_steps,
             theta=theta,
             use_dataset_preferences=use_dataset_preferences,
             use_bf16=use_bf16,
@@ -218,7 +222,7 @@ class MOCQL(OfflineMOAlgorithm):
                 if self.backup_entropy:
                     # The same bonus on every objective adds exactly -temperature * log pi to w . Q (w sums to 1).
                     next_value = next_value - ent_coef * next_log_prob[:, None]
-                target = batch.rewards + self.gamma * (1.0 - batch.dones) * next_value
+                target = batch.rewards + batch.discounts * (1.0 - batch.dones) * next_value
 
             with self._autocast():
                 values = self.critic(th.cat((conditions, batch.actions), dim=1))
