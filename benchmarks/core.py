@@ -324,6 +324,15 @@ METHODS: dict[str, Method] = {
     "flow-defaults-tau0.05": Method(
         "PRMORL Flow, library defaults, tau 0.05", PRMORL, "FlowPolicy", "flow", {"tau": 0.05}, library_defaults=True
     ),
+    # The same lead through the targets: 10-step returns along the data reach 10x further per backup.
+    "flow-defaults-nstep10": Method(
+        "PRMORL Flow, library defaults, 10-step targets",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"n_steps": 10},
+        library_defaults=True,
+    ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),
