@@ -57,3 +57,9 @@ def test_the_critic_sensitivity_report_is_rebuilt_from_its_runs(tmp_path) -> Non
     out = rebuild("critic_action_sensitivity.py", "critic_action_sensitivity", tmp_path)
     expected = (RESULTS / "critic_action_sensitivity" / "report.md").read_text(encoding="utf-8")
     assert (out / "report.md").read_text(encoding="utf-8") == expected
+
+
+def test_the_preference_sweep_report_is_rebuilt_from_its_cells(tmp_path) -> None:
+    out = rebuild("preference_sweep.py", "preference_sweep", tmp_path)
+    expected = (RESULTS / "preference_sweep" / "report.md").read_text(encoding="utf-8")
+    assert (out / "report.md").read_text(encoding="utf-8") == expected
