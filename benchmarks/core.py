@@ -333,6 +333,16 @@ METHODS: dict[str, Method] = {
         {"n_steps": 10},
         library_defaults=True,
     ),
+    # ReBRAC's layer-normalised critic: features, and so the values extrapolated to actions far from the data, stay
+    # bounded.
+    "flow-defaults-ln": Method(
+        "PRMORL Flow, library defaults, critic LayerNorm",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"policy_kwargs": {"critic_layer_norm": True}},
+        library_defaults=True,
+    ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),

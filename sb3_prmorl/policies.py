@@ -83,6 +83,33 @@ class EnsembleLinear(nn.Module):
         return th.baddbmm(bias, x, weight)
 
 
+class EnsembleLayerNorm(nn.Module):
+    """
+    Layer normalisation over the features of each ensemble member, with a scale and shift per member.
+
+    :param n_members: ensemble size
+    :param features: the normalised size
+    """
+
+    def __init__(self, n_members: int, features: int) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(th.ones(n_members, 1, features))
+        self.bias = nn.Parameter(th.zeros(n_members, 1, features))
+
+    def forward(self, x: th.Tensor, members: slice = slice(None), detach_params: bool = False) -> th.Tensor:
+        """
+        :param x: shape ``(members, batch, features)``
+        :param members: which members ``x`` holds
+        :param detach_params: use the scale and shift without tracking gradients to them
+        """
+        weight, bias = (
+            (self.weight, self.bias) if members == slice(None) else (self.weight[members], self.bias[members])
+        )
+        if detach_params:
+            weight, bias = weight.detach(), bias.detach()
+        return nn.functional.layer_norm(x, x.shape[-1:]) * weight + bias
+
+
 class VectorCritic(nn.Module):
     """
     An ensemble of vector-valued Q networks ``Q(s, a, w_hat) -> R^n_objectives``, all members in one computation.
@@ -91,14 +118,24 @@ class VectorCritic(nn.Module):
     :param n_objectives: number of objectives (the output size)
     :param n_critics: ensemble size
     :param net_arch: hidden widths
+    :param layer_norm: normalise each hidden layer before its activation (as ReBRAC's critic): the features stay
+        bounded however far an action lies from the data, and so do the values extrapolated there
     """
 
-    def __init__(self, input_dim: int, n_objectives: int, n_critics: int = 2, net_arch: Sequence[int] = (400,) * 3):
+    def __init__(
+        self,
+        input_dim: int,
+        n_objectives: int,
+        n_critics: int = 2,
+        net_arch: Sequence[int] = (400,) * 3,
+        layer_norm: bool = False,
+    ):
         super().__init__()
         widths = [input_dim, *net_arch, n_objectives]
         self.layers = nn.ModuleList(
             EnsembleLinear(n_critics, i, o) for i, o in zip(widths[:-1], widths[1:], strict=True)
         )
+        self.norms = nn.ModuleList(EnsembleLayerNorm(n_critics, width) for width in net_arch) if layer_norm else None
         self.n_critics = n_critics
 
     def forward(self, inputs: th.Tensor, members: slice = slice(None), detach_params: bool = False) -> th.Tensor:
@@ -112,6 +149,8 @@ class VectorCritic(nn.Module):
         for index, layer in enumerate(self.layers):
             x = layer(x, members, detach_params)
             if index < len(self.layers) - 1:
+                if self.norms is not None:
+                    x = self.norms[index](x, members, detach_params)
                 x = mish(x)
         return x
 
@@ -323,6 +362,7 @@ class OfflineMOPolicy(BasePolicy):
     :param n_objectives: number of objectives
     :param n_critics: critic ensemble size
     :param critic_arch: critic hidden widths (Mish)
+    :param critic_layer_norm: layer normalisation in the critic's hidden layers (:class:`VectorCritic`)
     :param actor_kwargs: keyword arguments of the actor class
     :param optimizer_class: optimiser of actor and critic
     :param optimizer_kwargs: its keyword arguments (``None``: ``{"fused": True}`` for Adam)
@@ -338,6 +378,7 @@ class OfflineMOPolicy(BasePolicy):
         n_objectives: int = 2,
         n_critics: int = 2,
         critic_arch: Sequence[int] = (400, 400, 400),
+        critic_layer_norm: bool = False,
         actor_kwargs: dict[str, Any] | None = None,
         optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
@@ -358,6 +399,7 @@ class OfflineMOPolicy(BasePolicy):
         self.n_objectives = n_objectives
         self.n_critics = n_critics
         self.critic_arch = list(critic_arch)
+        self.critic_layer_norm = bool(critic_layer_norm)
         self.actor_kwargs = dict(actor_kwargs or {})
         self.obs_dim = int(np.prod(observation_space.shape))
         self.action_dim = int(np.prod(action_space.shape))
@@ -377,6 +419,7 @@ class OfflineMOPolicy(BasePolicy):
             n_objectives=self.n_objectives,
             n_critics=self.n_critics,
             critic_arch=self.critic_arch,
+            critic_layer_norm=self.critic_layer_norm,
             actor_kwargs=self.actor_kwargs,
             optimizer_class=self.optimizer_class,
             optimizer_kwargs=self.optimizer_kwargs,
@@ -399,8 +442,11 @@ class OfflineMOPolicy(BasePolicy):
 
     def _build_critic(self, input_dim: int, lr_schedule: Schedule) -> None:
         """The vector critic ensemble with its optimiser, and its target, which follows it by copying only."""
-        self.critic = VectorCritic(input_dim, self.n_objectives, self.n_critics, self.critic_arch)
-        self.critic_target = VectorCritic(input_dim, self.n_objectives, self.n_critics, self.critic_arch)
+
+        def critic() -> VectorCritic:
+            return VectorCritic(input_dim, self.n_objectives, self.n_critics, self.critic_arch, self.critic_layer_norm)
+
+        self.critic, self.critic_target = critic(), critic()
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.requires_grad_(False)
         self.critic_target.train(False)
