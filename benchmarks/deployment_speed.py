@@ -3,8 +3,10 @@ What deployment costs per regulariser, in one run: the paper's 101 x 5 evaluatio
 the 101 preferences (3 iterations of 10 trajectories each), timed for each policy on the same machine and load.
 
 Each policy is an untrained PRMORL network of SPEC's sizes (acting costs the same before and after training) on
-``MO-HalfCheetah-v2``, where no episode ends early, so every policy steps the same number of envs. Episodes are
-cut at ``--max-steps``: both costs grow linearly with it, so the ratios between policies hold at the full 500.
+``MO-HalfCheetah-v2``, where episodes run to the time limit unless a policy flips the cheetah (the untrained
+Diffusion policy's samples sometimes do, so the evaluation's env steps are recorded). Episodes are cut at
+``--max-steps``: both costs grow about linearly with it, and the fixed cost of resetting the envs, the same for
+every policy, makes the ratios to the cheapest policy at a short cut a lower bound of those at the full 500.
 The Diffusion policy is timed with 50 candidates (the paper's) and with 5 (the CLI's adaptation default).
 
     python benchmarks/deployment_speed.py --max-steps 100 --threads 1
@@ -60,7 +62,7 @@ def time_variant(policy: str, candidates: int | None, max_steps: int) -> dict[st
         "evaluation_seconds": evaluation.seconds,
         "evaluation_env_steps": int(result.episode_lengths.sum()),
         "adaptation_seconds": adaptation.seconds,
-        # 3 iterations x 10 trajectories per preference, all run to max_steps on this env
+        # at most: 3 iterations x 10 trajectories per preference, each run to max_steps
         "adaptation_env_steps": 3 * 10 * n_preferences * max_steps,
     }
 

@@ -110,6 +110,38 @@ def eval_speed_report() -> list[str]:
     ]
 
 
+def deployment_speed_report() -> list[str]:
+    """The 101 x 5 evaluation and the 101-preference adaptation per regulariser in one run (deployment_speed.py)."""
+    lines = [
+        "# Deployment speed per regulariser",
+        "",
+        "Made by `python benchmarks/measurement_report.py deployment_speed` from the files of "
+        "`benchmarks/deployment_speed.py` here. Untrained networks of SPEC's sizes on MO-HalfCheetah-v2, episodes "
+        "cut at 'max steps' (both costs grow with it); the Flow column's ratio is the policy's seconds over Flow's, "
+        "in the same run. Load: the load average after the run (other jobs on the same cores slow every row alike).",
+        "",
+    ]
+    for name, record in results("deployment_speed"):
+        flow = record["variants"].get("FlowPolicy")
+        rows = []
+        for variant, row in record["variants"].items():
+            rows.append([
+                variant, f"{row['evaluation_seconds']:.1f}",
+                f"{row['evaluation_seconds'] / flow['evaluation_seconds']:.1f}" if flow else "-",
+                f"{row['adaptation_seconds']:.1f}",
+                f"{row['adaptation_seconds'] / flow['adaptation_seconds']:.1f}" if flow else "-",
+            ])  # fmt: skip
+        lines += [
+            f"## {name}",
+            "",
+            f"Measured {measured_on(record)} on {cpu(record)}, {record['torch_threads']} thread(s), max steps "
+            f"{record['max_steps']}, load {record['load_average_after'][0]:.1f}.",
+            "",
+            *table(["policy", "evaluation s", "/ Flow", "adaptation s", "/ Flow"], rows),
+        ]
+    return lines
+
+
 def time_to_b_report() -> list[str]:
     """Wall-clock from construction to an adapted front with Hv >= B (``time_to_b.py``), per seed."""
     rows = []
@@ -210,6 +242,7 @@ def reference_checks_report() -> list[str]:
 REPORTS: dict[str, Callable[[], list[str]]] = {
     "speed": speed_report,
     "eval_speed": eval_speed_report,
+    "deployment_speed": deployment_speed_report,
     "time_to_b": time_to_b_report,
     "memory": memory_report,
     "onnx_latency": onnx_latency_report,
