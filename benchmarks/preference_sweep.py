@@ -12,8 +12,9 @@ there, recording every episode, and writes per preference:
   vector return that followed (the model's own gamma), so that a fall the critic did not see shows as an
   over-estimate.
 
-The hypervolume of the re-run is compared with the cell's own (the same seeds and weights; a stochastic actor's
-draws differ, a deterministic one's do not). One JSON per model; ``--report`` rebuilds report.md::
+The hypervolume of the re-run is compared with the cell's own: the same reset seeds, but the cells keep ``w_bc`` to
+4 digits, and on bodies that fall so small a difference changes some episodes. One JSON per model and checkpoint
+(a cell trained on keeps the sweeps of its earlier checkpoints); ``--report`` rebuilds report.md::
 
     python benchmarks/preference_sweep.py --datasets mosb-hopper-medium --methods flow-defaults --seeds 0 1 2 \\
         --cells benchmarks/results/mosb_policy_files/cells --models benchmarks/cache/learning_curves
@@ -102,14 +103,15 @@ def summarise(result: dict[str, np.ndarray], data_returns: np.ndarray) -> dict[s
 
 def run_model(args: argparse.Namespace, data_name: str, dataset: MODataset, method: str, seed: int) -> None:
     name = f"{data_name}_{method}_s{seed}"
-    store = CellStore(args.out / "cells")
-    if store.load(name) is not None:
-        print(f"{name}: done", flush=True)
-        return
     cell = CellStore(args.cells).load(name)
     if cell is None:
         raise SystemExit(f"{name}: no learning-curve cell in {args.cells}")
     checkpoint = cell["checkpoints"][-1]
+    # One sweep per checkpoint: a cell that trains on keeps the sweeps of its earlier models.
+    store, swept = CellStore(args.out / "cells"), f"{name}_step{checkpoint['step']}"
+    if store.load(swept) is not None:
+        print(f"{swept}: done", flush=True)
+        return
     if "adapted" not in checkpoint:
         raise SystemExit(f"{name}: its last checkpoint has no adapted w_bc (a PRMORL cell with adaptation is needed)")
     if cell["data_fingerprint"] != dataset.fingerprint():
@@ -130,9 +132,9 @@ def run_model(args: argparse.Namespace, data_name: str, dataset: MODataset, meth
         )
     summary = summarise(result, dataset.trajectory_returns())
     store.save(
-        name,
+        swept,
         {
-            "cell": name,
+            "cell": swept,
             "dataset": data_name,
             "method": method,
             "seed": seed,
@@ -144,14 +146,14 @@ def run_model(args: argparse.Namespace, data_name: str, dataset: MODataset, meth
             **provenance(),
         },
     )
-    print(f"{name}: Hv {summary['hypervolume']:.4g} (cell {checkpoint['adapted']['hypervolume']:.4g})", flush=True)
+    print(f"{swept}: Hv {summary['hypervolume']:.4g} (cell {checkpoint['adapted']['hypervolume']:.4g})", flush=True)
 
 
 # --- report ------------------------------------------------------------------------------------------------
 
 
 def report(out: Path) -> str:
-    """Per dataset and method, the sweep at every tenth preference, averaged over seeds, and a summary line."""
+    """Per dataset, method and step, the sweep at every tenth preference over seeds, and a summary line."""
     cells = CellStore(out / "cells").cells()
     lines = [
         "# Where the front is lost: 101 preferences against the data",
@@ -162,40 +164,39 @@ def report(out: Path) -> str:
         "seeds' points the data's front dominates; the episode length and the falls (summed over seeds and",
         "episodes); the critic's w . Q at the first state against the discounted w . R that followed.",
     ]
-    for data_name in sorted({cell["dataset"] for cell in cells}):
-        for method in sorted({cell["method"] for cell in cells if cell["dataset"] == data_name}):
-            runs = [cell for cell in cells if cell["dataset"] == data_name and cell["method"] == method]
-            prefs = np.asarray(runs[0]["preferences"])
-            stacked = {key: np.asarray([cell[key] for cell in runs], dtype=np.float64) for key in _PER_PREFERENCE}
-            hv = [cell["hypervolume"] for cell in runs]
-            lost = stacked["dominated_by_data"].mean(axis=0)
-            falls = stacked["falls"].sum(axis=(0, 1))
-            episodes = len(runs) * len(prefs) * 5
-            lines += [
-                "",
-                f"## {data_name}, {method}",
-                "",
-                f"Step {runs[0]['step']}, seeds {[cell['seed'] for cell in runs]}: Hv {np.mean(hv):.3e} "
-                f"({np.mean(hv) / runs[0]['data_hypervolume']:.2f} D, D = {runs[0]['data_hypervolume']:.3e}; "
-                f"the cells' own {np.mean([c['cell_hypervolume'] for c in runs]):.3e}). The data's front dominates "
-                f"{lost.mean():.0%} of the points; {int(falls)} of {episodes} episodes fell.",
-                "",
-                "| w | w_bc | return | w . R | data's best w . R | dominated | length | falls | w . Q(s_0) | "
-                "discounted w . R |",
-                "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-            ]
-            for i in np.linspace(0, len(prefs) - 1, REPORT_ROWS).round().astype(int):
-                w = prefs[i]
-                value = stacked["start_values"][:, i] @ w
-                discounted = stacked["discounted_returns"][:, i] @ w
-                returns = stacked["mean_returns"][:, i].mean(axis=0)
-                lines.append(
-                    f"| {_vector(w, 2)} | {stacked['bc_weights'][:, i].mean():.2f} | {_vector(returns, 0)} | "
-                    f"{stacked['utility'][:, i].mean():,.0f} | {stacked['data_best_utility'][0, i]:,.0f} | "
-                    f"{int(stacked['dominated_by_data'][:, i].sum())}/{len(runs)} | "
-                    f"{stacked['mean_lengths'][:, i].mean():.0f} | {int(stacked['falls'][:, i].sum())} | "
-                    f"{value.mean():,.0f} | {discounted.mean():,.0f} |"
-                )
+    for data_name, method, step in sorted({(cell["dataset"], cell["method"], cell["step"]) for cell in cells}):
+        runs = [cell for cell in cells if (cell["dataset"], cell["method"], cell["step"]) == (data_name, method, step)]
+        prefs = np.asarray(runs[0]["preferences"])
+        stacked = {key: np.asarray([cell[key] for cell in runs], dtype=np.float64) for key in _PER_PREFERENCE}
+        hv = [cell["hypervolume"] for cell in runs]
+        lost = stacked["dominated_by_data"].mean(axis=0)
+        falls = stacked["falls"].sum(axis=(0, 1))
+        episodes = len(runs) * len(prefs) * 5
+        lines += [
+            "",
+            f"## {data_name}, {method}, step {step}",
+            "",
+            f"Seeds {[cell['seed'] for cell in runs]}: Hv {np.mean(hv):.3e} "
+            f"({np.mean(hv) / runs[0]['data_hypervolume']:.2f} D, D = {runs[0]['data_hypervolume']:.3e}; "
+            f"the cells' own {np.mean([c['cell_hypervolume'] for c in runs]):.3e}). The data's front dominates "
+            f"{lost.mean():.0%} of the points; {int(falls)} of {episodes} episodes fell.",
+            "",
+            "| w | w_bc | return | w . R | data's best w . R | dominated | length | falls | w . Q(s_0) | "
+            "discounted w . R |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for i in np.linspace(0, len(prefs) - 1, REPORT_ROWS).round().astype(int):
+            w = prefs[i]
+            value = stacked["start_values"][:, i] @ w
+            discounted = stacked["discounted_returns"][:, i] @ w
+            returns = stacked["mean_returns"][:, i].mean(axis=0)
+            lines.append(
+                f"| {_vector(w, 2)} | {stacked['bc_weights'][:, i].mean():.2f} | {_vector(returns, 0)} | "
+                f"{stacked['utility'][:, i].mean():,.0f} | {stacked['data_best_utility'][0, i]:,.0f} | "
+                f"{int(stacked['dominated_by_data'][:, i].sum())}/{len(runs)} | "
+                f"{stacked['mean_lengths'][:, i].mean():.0f} | {int(stacked['falls'][:, i].sum())} | "
+                f"{value.mean():,.0f} | {discounted.mean():,.0f} |"
+            )
     return "\n".join(lines) + "\n"
 
 
