@@ -63,3 +63,9 @@ def test_the_preference_sweep_report_is_rebuilt_from_its_cells(tmp_path) -> None
     out = rebuild("preference_sweep.py", "preference_sweep", tmp_path)
     expected = (RESULTS / "preference_sweep" / "report.md").read_text(encoding="utf-8")
     assert (out / "report.md").read_text(encoding="utf-8") == expected
+
+
+def test_the_own_preference_report_is_rebuilt_from_its_cells(tmp_path) -> None:
+    out = rebuild("own_preference.py", "own_preference", tmp_path)
+    expected = (RESULTS / "own_preference" / "report.md").read_text(encoding="utf-8")
+    assert (out / "report.md").read_text(encoding="utf-8") == expected
