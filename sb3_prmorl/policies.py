@@ -155,6 +155,18 @@ class VectorCritic(nn.Module):
         return x
 
 
+def pessimistic_values(values: th.Tensor, preferences: th.Tensor) -> th.Tensor:
+    """
+    Per sample, the whole vector of the ensemble member whose scalarised value ``w . Q`` is the smallest.
+
+    :param values: the members' vector values, shape ``(members, batch, n_objectives)``
+    :param preferences: the preferences ``w`` that scalarise them, shape ``(batch, n_objectives)``
+    :return: shape ``(batch, n_objectives)``
+    """
+    member = (values * preferences).sum(dim=-1).argmin(dim=0)
+    return values[member, th.arange(values.shape[1], device=values.device)]
+
+
 class MSEActor(nn.Module):
     """
     Deterministic actor ``pi(s, w_hat)`` regularised by the squared distance to the data action (TD3+BC).

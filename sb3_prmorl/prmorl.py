@@ -20,7 +20,14 @@ from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.export import export_onnx
 from sb3_prmorl.offline import OfflineMOAlgorithm
-from sb3_prmorl.policies import CVAEPolicy, DiffusionPolicy, FlowPolicy, MSEPolicy, PRMORLPolicy
+from sb3_prmorl.policies import (
+    CVAEPolicy,
+    DiffusionPolicy,
+    FlowPolicy,
+    MSEPolicy,
+    PRMORLPolicy,
+    pessimistic_values,
+)
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preference_features
 from sb3_prmorl.settings_from_data import choose_settings
 
@@ -395,8 +402,7 @@ class PRMORL(OfflineMOAlgorithm):
         next_conditions = self._conditions(batch.next_observations, batch.preferences, batch.bc_weights)
         next_actions = self.policy.target_actions(next_conditions)
         next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions)).float()
-        pessimistic = (next_values * batch.preferences).sum(dim=-1).argmin(dim=0)
-        next_value = next_values[pessimistic, th.arange(len(pessimistic), device=self.device)]
+        next_value = pessimistic_values(next_values, batch.preferences)
         return batch.rewards + batch.discounts * (1.0 - batch.dones) * next_value
 
     def _critic_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
@@ -488,8 +494,7 @@ class PRMORL(OfflineMOAlgorithm):
             scaled = th.as_tensor(self.policy.scale_action(np.asarray(actions, dtype=np.float32)), device=self.device)
             conditions = self._conditions(self.policy.normalize_observation(obs), prefs, weights)
             values = self.critic(self.policy.critic_input(conditions, scaled)).float()
-            pessimistic = (values * prefs).sum(dim=-1).argmin(dim=0)
-            return values[pessimistic, th.arange(len(obs), device=self.device)].cpu().numpy()
+            return pessimistic_values(values, prefs).cpu().numpy()
 
     def bc_weights_for(self, preferences: np.ndarray, bc_weight: float | np.ndarray | None = None) -> np.ndarray:
         """

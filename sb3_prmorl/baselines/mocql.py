@@ -12,7 +12,7 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from sb3_prmorl.baselines.policies import MOCQLPolicy, TanhGaussianActor
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.offline import OfflineMOAlgorithm
-from sb3_prmorl.policies import VectorCritic
+from sb3_prmorl.policies import VectorCritic, pessimistic_values
 
 
 class MOCQL(OfflineMOAlgorithm):
@@ -189,7 +189,6 @@ class MOCQL(OfflineMOAlgorithm):
         if self.ent_coef_optimizer is not None:
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
-        rows = th.arange(batch_size, device=self.device)
         for _ in range(gradient_steps):
             self._n_updates += 1
             batch = self.replay_buffer.sample(batch_size)
@@ -216,9 +215,7 @@ class MOCQL(OfflineMOAlgorithm):
                     next_actions, next_log_prob = self.actor.sample_with_log_prob(next_conditions)
                     next_values = self.critic_target(th.cat((next_conditions, next_actions), dim=1))
                 next_values, next_log_prob = next_values.float(), next_log_prob.float()
-                # Per sample, the whole vector of the target member whose scalarised value is smaller.
-                pessimistic = (next_values * prefs).sum(dim=-1).argmin(dim=0)
-                next_value = next_values[pessimistic, rows]
+                next_value = pessimistic_values(next_values, prefs)
                 if self.backup_entropy:
                     # The same bonus on every objective adds exactly -temperature * log pi to w . Q (w sums to 1).
                     next_value = next_value - ent_coef * next_log_prob[:, None]
