@@ -24,6 +24,13 @@ class PreferenceBatch(NamedTuple):
     bc_weights: th.Tensor  #: w_bc drawn from U(w_bc_min, 1), ``(batch, 1)``
 
 
+def check_n_steps(n_steps: float) -> int:
+    """``n_steps`` as an int, or a ``ValueError`` naming it unless it is a positive integer."""
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+    return int(n_steps)
+
+
 def n_step_transitions(
     dataset: MODataset, n_steps: int, gamma: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -41,17 +48,16 @@ def n_step_transitions(
     :return: rewards ``(N, n_objectives)``, next observations ``(N, obs_dim)``, terminals ``(N,)`` and
         discounts ``(N,)``
     """
-    if int(n_steps) != n_steps or n_steps < 1:
-        raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+    n_steps = check_n_steps(n_steps)
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
     lengths = np.asarray(dataset.trajectory_lengths)
     ids = dataset.trajectory_ids()
     steps = np.arange(dataset.n_transitions)
     left = dataset.trajectory_starts[ids] + lengths[ids] - steps  # steps from t to its trajectory's end, t included
-    taken = np.minimum(int(n_steps), left)
+    taken = np.minimum(n_steps, left)
     rewards = np.zeros(dataset.rewards.shape, dtype=np.float64)
-    for k in range(int(n_steps)):
+    for k in range(n_steps):
         within = (k < taken)[:, None]
         rewards += np.where(within, gamma**k * dataset.rewards[np.minimum(steps + k, len(steps) - 1)], 0.0)
     last = steps + taken - 1

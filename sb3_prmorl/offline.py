@@ -26,7 +26,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 
-from sb3_prmorl.buffers import OfflineMOBuffer
+from sb3_prmorl.buffers import OfflineMOBuffer, check_n_steps
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.envs import env_spec
 from sb3_prmorl.persistence import MODEL_FORMAT_VERSION, read_model_file
@@ -122,8 +122,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
                 raise ValueError("lr_decay_steps needs a float learning_rate, not a schedule")
             if lr_decay_steps < 1:
                 raise ValueError(f"lr_decay_steps must be >= 1 or None, got {lr_decay_steps}")
-        if int(n_steps) != n_steps or n_steps < 1:
-            raise ValueError(f"n_steps must be a positive integer, got {n_steps!r}")
+        n_steps = check_n_steps(n_steps)
         self.lr_decay_steps = lr_decay_steps
         super().__init__(
             policy,
@@ -134,7 +133,7 @@ class OfflineMOAlgorithm(OffPolicyAlgorithm):
             batch_size=batch_size,
             tau=tau,
             gamma=gamma,
-            n_steps=int(n_steps),
+            n_steps=n_steps,
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
