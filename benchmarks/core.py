@@ -631,6 +631,34 @@ def load_d4morl_dataset(
 # --- results ----------------------------------------------------------------------------------------------
 
 
+@dataclass(frozen=True)
+class EpisodeOpenings:
+    """
+    What a value check needs of recorded episodes (``run_episodes(..., record=True)``), one row per episode.
+
+    :param starts: the first observations, ``(n, obs_dim)``
+    :param first_actions: the actions taken there, ``(n, act_dim)``
+    :param falls: whether the episode ended in a terminal (a fall) rather than the time limit, ``(n,)``
+    :param discounted_returns: the discounted vector returns from the first state, ``(n, n_objectives)``
+    """
+
+    starts: np.ndarray
+    first_actions: np.ndarray
+    falls: np.ndarray
+    discounted_returns: np.ndarray
+
+    @classmethod
+    def of(cls, episodes: Sequence[dict[str, np.ndarray]], gamma: float) -> EpisodeOpenings:
+        """Read them off recorded episodes, discounting with ``gamma``."""
+        discounts = gamma ** np.arange(max(len(episode["rewards"]) for episode in episodes))
+        return cls(
+            starts=np.stack([episode["observations"][0] for episode in episodes]),
+            first_actions=np.stack([episode["actions"][0] for episode in episodes]),
+            falls=np.array([bool(episode["terminals"][-1]) for episode in episodes]),
+            discounted_returns=np.stack([discounts[: len(e["rewards"])] @ e["rewards"] for e in episodes]),
+        )
+
+
 def grid_subset(n_objectives: int, n_preferences: int | None, divisions: int | None = None) -> np.ndarray:
     """
     The evaluation grid, or ``n_preferences`` evenly spaced points of it (a cheaper screening protocol).

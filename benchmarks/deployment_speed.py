@@ -20,15 +20,13 @@ import json
 import os
 from pathlib import Path
 
-import gymnasium as gym
 import torch as th
 from core import RESULTS, Timer, provenance
-from speed import synthetic_dataset
+from eval_speed import untrained_model
 
 import sb3_prmorl.envs  # noqa: F401  (registers the MO-* ids)
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.evaluation import evaluate_pareto_front
-from sb3_prmorl.prmorl import PRMORL
 
 ENV_ID = "MO-HalfCheetah-v2"
 #: (name, policy, candidates): the Diffusion policy at the paper's 50 candidates and the CLI's adaptation 5.
@@ -40,19 +38,9 @@ VARIANTS = (
 )
 
 
-def untrained_model(policy: str, candidates: int | None) -> PRMORL:
-    """A PRMORL of SPEC's sizes for the env, on random transitions."""
-    env = gym.make(ENV_ID)
-    dataset = synthetic_dataset(env.observation_space.shape[0], env.action_space.shape[0])
-    env.close()
-    dataset.env_id = ENV_ID
-    kwargs = {} if candidates is None else {"n_action_candidates": candidates}
-    return PRMORL(policy, dataset=dataset, seed=0, device="cpu", **kwargs)
-
-
 def time_variant(policy: str, candidates: int | None, max_steps: int) -> dict[str, float]:
     """Seconds of the 101 x 5 evaluation and of the 101-preference adaptation, and the env steps of each."""
-    model = untrained_model(policy, candidates)
+    model = untrained_model(ENV_ID, policy, **({} if candidates is None else {"n_action_candidates": candidates}))
     with Timer() as evaluation:
         result = evaluate_pareto_front(model, ENV_ID, n_episodes=5, bc_weight=0.5, max_steps=max_steps)
     with Timer() as adaptation:

@@ -19,6 +19,7 @@ import json
 import os
 import statistics
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -55,13 +56,18 @@ class LinearModel:
         return np.tanh(inputs.astype(np.float32) @ self.weights)
 
 
-def prmorl_model(args: argparse.Namespace) -> PRMORL:
-    """An untrained PRMORL of SPEC's sizes for the env (acting costs the same before and after training)."""
-    env = gym.make(args.env)
+def untrained_model(env_id: str, policy: str, **kwargs: Any) -> PRMORL:
+    """
+    An untrained PRMORL of SPEC's sizes for the env, on random transitions (acting costs the same before and after
+    training).
+
+    :param kwargs: further PRMORL arguments
+    """
+    env = gym.make(env_id)
     dataset = synthetic_dataset(env.observation_space.shape[0], env.action_space.shape[0])
     env.close()
-    dataset.env_id = args.env
-    return PRMORL(args.policy, dataset=dataset, seed=0, device="cpu", use_bf16=args.bf16)
+    dataset.env_id = env_id
+    return PRMORL(policy, dataset=dataset, seed=0, device="cpu", **kwargs)
 
 
 def main() -> None:
@@ -89,7 +95,11 @@ def main() -> None:
         suffix = "" if args.policy == "linear" else f"_{args.policy}{'_bf16' if args.bf16 else ''}"
         args.out = RESULTS / "eval_speed" / f"eval_speed{suffix}.json"
 
-    model = LinearModel(args.env, args.weight_scale) if args.policy == "linear" else prmorl_model(args)
+    model = (
+        LinearModel(args.env, args.weight_scale)
+        if args.policy == "linear"
+        else untrained_model(args.env, args.policy, use_bf16=args.bf16)
+    )
     prefs = evaluation_preferences(model.n_objectives)
     common = dict(n_episodes=args.episodes, bc_weight=0.5, max_steps=args.max_steps, backend=args.backend)
 

@@ -35,7 +35,17 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import DATASETS, METHODS, RESULTS, CellStore, Timer, add_thread_option, provenance, require_clean_tree
+from core import (
+    DATASETS,
+    METHODS,
+    RESULTS,
+    CellStore,
+    EpisodeOpenings,
+    Timer,
+    add_thread_option,
+    provenance,
+    require_clean_tree,
+)
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data import MODataset
@@ -193,18 +203,14 @@ def evaluate(learner: Any, env_id: str, preference: np.ndarray, n_episodes: int)
     """``n_episodes`` episodes at ``w`` (reset seeds 0, 1, ...): returns, lengths, falls, start values."""
     learner.prepare(preference)
     batch = run_episodes(env_id, lambda obs, idx: learner.act(obs, preference), np.arange(n_episodes), record=True)
-    starts = np.stack([episode["observations"][0] for episode in batch.trajectories])
-    start_actions = np.stack([episode["actions"][0] for episode in batch.trajectories])
-    discounted = [
-        float((episode["rewards"] @ preference) @ GAMMA ** np.arange(len(episode["rewards"])))
-        for episode in batch.trajectories
-    ]
+    openings = EpisodeOpenings.of(batch.trajectories, GAMMA)
+    values = learner.value(openings.starts, openings.first_actions, preference)
     return {
         "utilities": (batch.returns @ preference).round(2).tolist(),
         "lengths": np.asarray(batch.lengths).tolist(),
-        "falls": [bool(episode["terminals"][-1]) for episode in batch.trajectories],
-        "discounted_utilities": np.round(discounted, 2).tolist(),
-        "start_values": np.asarray(learner.value(starts, start_actions, preference)).round(2).tolist(),
+        "falls": openings.falls.tolist(),
+        "discounted_utilities": (openings.discounted_returns @ preference).round(2).tolist(),
+        "start_values": np.asarray(values).round(2).tolist(),
         "bc_weight": getattr(learner, "bc_weight", None),
     }
 

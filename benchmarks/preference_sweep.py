@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from core import DATASETS, METHODS, RESULTS, CellStore, Timer, add_thread_option, provenance
+from core import DATASETS, METHODS, RESULTS, CellStore, EpisodeOpenings, Timer, add_thread_option, provenance
 
 from sb3_prmorl._io import write_text_atomic
 from sb3_prmorl.data import MODataset
@@ -62,20 +62,18 @@ def sweep(model: Any, env_id: str, bc_weights: np.ndarray, n_episodes: int, seed
     batch = run_episodes(
         env_id, lambda obs, idx: model.predict_batch(obs, rows[idx], weights[idx]), seeds.tolist(), record=True
     )
-    episodes = batch.trajectories
-    starts = np.stack([episode["observations"][0] for episode in episodes])
-    first_actions = np.stack([episode["actions"][0] for episode in episodes])
-    discounts = model.gamma ** np.arange(max(len(episode["rewards"]) for episode in episodes))
-    discounted = np.stack([discounts[: len(e["rewards"])] @ e["rewards"] for e in episodes])
+    openings = EpisodeOpenings.of(batch.trajectories, model.gamma)
     shape = (n, n_episodes)
     return {
         "preferences": preferences,
         "bc_weights": np.asarray(bc_weights, dtype=np.float64),
         "returns": batch.returns.reshape(*shape, -1),
         "lengths": np.asarray(batch.lengths).reshape(shape),
-        "falls": np.array([bool(episode["terminals"][-1]) for episode in episodes]).reshape(shape),
-        "start_values": model.predict_values(starts, first_actions, rows, weights).reshape(*shape, -1),
-        "discounted_returns": discounted.reshape(*shape, -1),
+        "falls": openings.falls.reshape(shape),
+        "start_values": model.predict_values(openings.starts, openings.first_actions, rows, weights).reshape(
+            *shape, -1
+        ),
+        "discounted_returns": openings.discounted_returns.reshape(*shape, -1),
     }
 
 

@@ -4,6 +4,7 @@ against the discounted return, all checked on hand-made numbers."""
 from __future__ import annotations
 
 import numpy as np
+from core import EpisodeOpenings
 from preference_sweep import dominated_by, summarise
 
 
@@ -38,3 +39,17 @@ def test_summary_against_hand_computed_values():
     # + (4 - 1) * 2 = 11.
     assert summary["hypervolume"] == 10.0
     assert summary["data_hypervolume"] == 11.0
+
+
+def test_episode_openings_by_hand():
+    episodes = [
+        {"observations": np.array([[1.0], [2.0]]), "actions": np.array([[0.5], [0.1]]),
+         "rewards": np.array([[1.0, 2.0], [4.0, 8.0]]), "terminals": np.array([False, True])},
+        {"observations": np.array([[3.0]]), "actions": np.array([[-0.5]]),
+         "rewards": np.array([[1.0, 1.0]]), "terminals": np.array([False])},
+    ]  # fmt: skip
+    openings = EpisodeOpenings.of(episodes, gamma=0.5)
+    np.testing.assert_array_equal(openings.starts, [[1.0], [3.0]])
+    np.testing.assert_array_equal(openings.first_actions, [[0.5], [-0.5]])
+    assert openings.falls.tolist() == [True, False]
+    np.testing.assert_allclose(openings.discounted_returns, [[1.0 + 0.5 * 4.0, 2.0 + 0.5 * 8.0], [1.0, 1.0]])
