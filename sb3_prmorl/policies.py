@@ -47,6 +47,14 @@ def _placeholder_schedule(progress_remaining: float) -> float:
     return 0.0
 
 
+def _member_parameters(weight: th.Tensor, bias: th.Tensor, members: slice, detach: bool) -> tuple[th.Tensor, th.Tensor]:
+    """An ensemble layer's weight and bias for the members asked for, detached from the graph if asked."""
+    # Indexing with the full slice would add a slice-backward (a zero-fill and copy) per layer.
+    if members != slice(None):
+        weight, bias = weight[members], bias[members]
+    return (weight.detach(), bias.detach()) if detach else (weight, bias)
+
+
 class EnsembleLinear(nn.Module):
     """
     ``n_members`` independent linear layers evaluated as one batched matrix multiply.
@@ -72,12 +80,7 @@ class EnsembleLinear(nn.Module):
         :param detach_params: use the weights without tracking gradients to them
         :return: shape ``(members, batch, out)``
         """
-        # Indexing with the full slice would add a slice-backward (a zero-fill and copy) per layer.
-        weight, bias = (
-            (self.weight, self.bias) if members == slice(None) else (self.weight[members], self.bias[members])
-        )
-        if detach_params:
-            weight, bias = weight.detach(), bias.detach()
+        weight, bias = _member_parameters(self.weight, self.bias, members, detach_params)
         if x.dim() == 2:
             return th.matmul(x, weight) + bias
         return th.baddbmm(bias, x, weight)
@@ -102,11 +105,7 @@ class EnsembleLayerNorm(nn.Module):
         :param members: which members ``x`` holds
         :param detach_params: use the scale and shift without tracking gradients to them
         """
-        weight, bias = (
-            (self.weight, self.bias) if members == slice(None) else (self.weight[members], self.bias[members])
-        )
-        if detach_params:
-            weight, bias = weight.detach(), bias.detach()
+        weight, bias = _member_parameters(self.weight, self.bias, members, detach_params)
         return nn.functional.layer_norm(x, x.shape[-1:]) * weight + bias
 
 
