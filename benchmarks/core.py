@@ -343,6 +343,16 @@ METHODS: dict[str, Method] = {
         {"policy_kwargs": {"critic_layer_norm": True}},
         library_defaults=True,
     ),
+    # ReBRAC's critic-side penalty, at its Walker2d-medium beta (0.1): a target action far from the data's next
+    # action is worth less, so the values the actor climbs stay near the data's where it would leave them.
+    "flow-defaults-criticbc0.1": Method(
+        "PRMORL Flow, library defaults, critic penalty 0.1",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"critic_bc_scale": 0.1},
+        library_defaults=True,
+    ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),

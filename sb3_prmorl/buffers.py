@@ -22,6 +22,10 @@ class PreferenceBatch(NamedTuple):
     discounts: th.Tensor  #: the discount of the bootstrapped value, ``gamma ** steps``, ``(batch, 1)``
     preferences: th.Tensor  #: target preferences w drawn from P(w | tau), ``(batch, n_objectives)``
     bc_weights: th.Tensor  #: w_bc drawn from U(w_bc_min, 1), ``(batch, 1)``
+    #: the data's action at the bootstrap state, scaled to [-1, 1] (a buffer built with ``next_actions=True``)
+    next_actions: th.Tensor | None = None
+    #: 1.0 where the data hold that action (the trajectory goes on past the bootstrap state), ``(batch, 1)``
+    next_action_mask: th.Tensor | None = None
 
 
 def check_n_steps(n_steps: float) -> int:
@@ -48,20 +52,41 @@ def n_step_transitions(
     :return: rewards ``(N, n_objectives)``, next observations ``(N, obs_dim)``, terminals ``(N,)`` and
         discounts ``(N,)``
     """
-    n_steps = check_n_steps(n_steps)
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
-    lengths = np.asarray(dataset.trajectory_lengths)
-    ids = dataset.trajectory_ids()
-    steps = np.arange(dataset.n_transitions)
-    left = dataset.trajectory_starts[ids] + lengths[ids] - steps  # steps from t to its trajectory's end, t included
-    taken = np.minimum(n_steps, left)
+    steps, left = _steps_left(dataset)
+    taken = np.minimum(check_n_steps(n_steps), left)
     rewards = np.zeros(dataset.rewards.shape, dtype=np.float64)
     for k in range(n_steps):
         within = (k < taken)[:, None]
         rewards += np.where(within, gamma**k * dataset.rewards[np.minimum(steps + k, len(steps) - 1)], 0.0)
     last = steps + taken - 1
     return rewards, dataset.next_observations[last], np.asarray(dataset.terminals)[last], gamma**taken
+
+
+def next_data_actions(dataset: MODataset, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """
+    The data's action at each transition's bootstrap state (``n_steps`` ahead, as :func:`n_step_transitions`
+    takes them), for a critic penalty on the target action's distance to it (ReBRAC). The last transition of a
+    trajectory has none: its bootstrap state ends the trajectory (a fall, or a time limit the data stop at).
+
+    :param dataset: the offline data
+    :param n_steps: the look-ahead, >= 1
+    :return: the actions ``(N, act_dim)`` (those without one repeat the transition's own, masked out) and
+        whether each exists ``(N,)``
+    """
+    steps, left = _steps_left(dataset)
+    n_steps = check_n_steps(n_steps)
+    exists = n_steps < left
+    return dataset.actions[np.where(exists, steps + n_steps, steps)], exists
+
+
+def _steps_left(dataset: MODataset) -> tuple[np.ndarray, np.ndarray]:
+    """Each transition's index and the steps from it to its trajectory's end, itself included."""
+    lengths = np.asarray(dataset.trajectory_lengths)
+    ids = dataset.trajectory_ids()
+    steps = np.arange(dataset.n_transitions)
+    return steps, dataset.trajectory_starts[ids] + lengths[ids] - steps
 
 
 class OfflineMOBuffer:
@@ -83,6 +108,8 @@ class OfflineMOBuffer:
     :param n_steps: the transitions' critic targets look this many steps ahead along their trajectory
         (:func:`n_step_transitions`); 1 is the one-step target
     :param gamma: the discount of those steps
+    :param next_actions: also hold the data's action at each bootstrap state (:func:`next_data_actions`), which
+        batches then carry
     """
 
     def __init__(
@@ -97,6 +124,7 @@ class OfflineMOBuffer:
         seed: int | None = None,
         n_steps: int = 1,
         gamma: float = 0.99,
+        next_actions: bool = False,
     ) -> None:
         if not 0.0 <= bc_weight_min <= 1.0:
             raise ValueError(f"bc_weight_min must lie in [0, 1], got {bc_weight_min}")
@@ -120,14 +148,23 @@ class OfflineMOBuffer:
         def tensor(array: np.ndarray) -> th.Tensor:
             return th.as_tensor(np.ascontiguousarray(array, dtype=np.float32), device=self.device)
 
+        def scaled(actions: np.ndarray) -> th.Tensor:
+            return tensor(2.0 * (actions - low) / (high - low) - 1.0)
+
         rewards, next_observations, terminals, discounts = n_step_transitions(dataset, n_steps, gamma)
         self.n_steps = n_steps
         self.observations = tensor((dataset.observations - obs_mean) / obs_std)
         self.next_observations = tensor((next_observations - obs_mean) / obs_std)
-        self.actions = tensor(2.0 * (dataset.actions - low) / (high - low) - 1.0)
+        self.actions = scaled(dataset.actions)
         self.rewards = tensor(rewards)
         self.dones = tensor(terminals.reshape(-1, 1))
         self.discounts = tensor(discounts.reshape(-1, 1))
+        self.next_actions: th.Tensor | None = None
+        self.next_action_mask: th.Tensor | None = None
+        if next_actions:
+            actions, exists = next_data_actions(dataset, n_steps)
+            self.next_actions = scaled(actions)
+            self.next_action_mask = tensor(exists.reshape(-1, 1))
         self.trajectory_ids = th.as_tensor(dataset.trajectory_ids(), device=self.device)
         self.trajectory_preferences = tensor(trajectory_preferences)
         self.generator = th.Generator(device=self.device)
@@ -170,4 +207,6 @@ class OfflineMOBuffer:
             discounts=self.discounts[indices],
             preferences=preferences,
             bc_weights=bc_weights,
+            next_actions=None if self.next_actions is None else self.next_actions[indices],
+            next_action_mask=None if self.next_action_mask is None else self.next_action_mask[indices],
         )

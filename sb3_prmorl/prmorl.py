@@ -67,6 +67,10 @@ class PRMORL(OfflineMOAlgorithm):
         rate ``tau``, values reach about ``n_steps / tau`` steps ahead per ``1 / tau`` gradient steps, so more
         steps let a short run's critic foresee a fall; the later steps follow the data's actions. 1: the paper's
         one-step target
+    :param critic_bc_scale: ReBRAC's critic-side behaviour penalty (beta_critic, in reward units): the critic
+        target's bootstrapped value is lowered, in every objective, by ``critic_bc_scale * ||a' - a'_data||^2``,
+        the squared distance of the target action from the data's action at the bootstrap state (none where the
+        data end there). 0 (the default, the paper's): no penalty
     :param theta: PrefID filtering threshold of ``P(w | tau)``: 0 trains each transition at its trajectory's
         behaviour preference only, >= 0.5 at any preference. ``None`` (the default) chooses it from the data
         (:mod:`sb3_prmorl.settings_from_data`): 1 on single-preference data, 0 on multi-preference data
@@ -137,6 +141,7 @@ class PRMORL(OfflineMOAlgorithm):
         tau: float = 0.005,
         gamma: float = 0.995,
         n_steps: int = 1,
+        critic_bc_scale: float = 0.0,
         theta: float | None = None,
         bc_scale: float | None = None,
         bc_weight_min: float = DEFAULT_BC_WEIGHT_MIN,
@@ -195,6 +200,9 @@ class PRMORL(OfflineMOAlgorithm):
             raise ValueError(f"preference_input must be one of {PREFERENCE_INPUTS}, got {preference_input!r}")
         if policy_delay < 1:
             raise ValueError(f"policy_delay must be >= 1, got {policy_delay}")
+        if not critic_bc_scale >= 0.0:
+            raise ValueError(f"critic_bc_scale must be >= 0, got {critic_bc_scale}")
+        self.critic_bc_scale = float(critic_bc_scale)
         self.bc_scale = bc_scale
         self.bc_weight_min = bc_weight_min
         self.default_bc_weight = default_bc_weight
@@ -254,7 +262,7 @@ class PRMORL(OfflineMOAlgorithm):
         return kwargs
 
     def _buffer_kwargs(self) -> dict[str, Any]:
-        return {"bc_weight_min": self.bc_weight_min}
+        return {"bc_weight_min": self.bc_weight_min, "next_actions": self.critic_bc_scale > 0.0}
 
     def _setup_model(self) -> None:
         # The CVAE's latent clip is an actor setting, so the data choose before the networks are built.
@@ -395,7 +403,8 @@ class PRMORL(OfflineMOAlgorithm):
         """
         The vector target ``y = r + gamma (1 - terminal) Q'(s', a')`` of every sample (with ``n_steps``, the
         discounted rewards of those steps and ``gamma ** n_steps``), with ``a'`` from the target
-        actor and ``Q'`` the whole vector of the target critic whose scalarised value ``w . Q'`` is the smallest.
+        actor and ``Q'`` the whole vector of the target critic whose scalarised value ``w . Q'`` is the smallest;
+        with ``critic_bc_scale``, ``Q'`` less the penalty on ``a'``'s distance from the data's next action.
 
         :return: shape ``(batch, n_objectives)``
         """
@@ -403,6 +412,10 @@ class PRMORL(OfflineMOAlgorithm):
         next_actions = self.policy.target_actions(next_conditions)
         next_values = self.critic_target(self.policy.critic_input(next_conditions, next_actions)).float()
         next_value = pessimistic_values(next_values, batch.preferences)
+        if self.critic_bc_scale > 0.0:
+            # The same amount off every objective lowers w . Q' by it at every preference (w sums to 1).
+            distance = (next_actions.float() - batch.next_actions).pow(2).sum(dim=1, keepdim=True)
+            next_value = next_value - self.critic_bc_scale * batch.next_action_mask * distance
         return batch.rewards + batch.discounts * (1.0 - batch.dones) * next_value
 
     def _critic_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:

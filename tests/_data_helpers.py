@@ -55,6 +55,23 @@ def random_dataset(
     )
 
 
+def fall_then_cut_dataset() -> MODataset:
+    """A 3-step trajectory that ends in a fall, then a 4-step one cut by the time limit; reward t + 1, 10 (t + 1)."""
+    n = 7
+    steps = np.arange(n, dtype=np.float64)
+    terminals, timeouts = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    terminals[2], timeouts[6] = True, True
+    return MODataset(
+        observations=np.stack((steps, -steps), axis=1),
+        actions=np.linspace(-0.9, 0.9, n)[:, None],
+        rewards=np.stack((steps + 1, 10 * (steps + 1)), axis=1),
+        next_observations=np.stack((steps + 0.5, -steps - 0.5), axis=1),
+        terminals=terminals,
+        timeouts=timeouts,
+        trajectory_lengths=np.array([3, 4]),
+    )
+
+
 def assert_same_data(a: MODataset, b: MODataset) -> None:
     """The arrays of two datasets are equal (metadata and env id not compared)."""
     for key in ("observations", "actions", "rewards", "next_observations", "terminals", "timeouts"):
