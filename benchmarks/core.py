@@ -343,6 +343,10 @@ METHODS: dict[str, Method] = {
         {"policy_kwargs": {"critic_layer_norm": True}},
         library_defaults=True,
     ),
+    # Flow's single-preference eta (1) was never tuned; MSE's best on MOSB HalfCheetah medium is 0.1.
+    "flow-defaults-eta0.1": Method(
+        "PRMORL Flow, library defaults, eta 0.1", PRMORL, "FlowPolicy", "flow", {"bc_scale": 0.1}, library_defaults=True
+    ),
     # ReBRAC's critic-side penalty, at its Walker2d-medium beta (0.1): a target action far from the data's next
     # action is worth less, so the values the actor climbs stay near the data's where it would leave them.
     "flow-defaults-criticbc0.1": Method(
