@@ -376,6 +376,9 @@ METHODS: dict[str, Method] = {
     # Preference gaps: theta 0 trains only at the data's preferences; 0.005 reaches about +-0.07 in w_1 around each
     # (1 - cos <= 0.01), across the gapped bands, so that the actor is trained, not only interpolated, inside them.
     "mse-theta0.005": _prmorl("PRMORL MSE, theta 0.005", "MSEPolicy", "mse", theta=0.005),
+    # What the data-kind check chose on MOSB Hopper medium-replay (multi-preference: each transition at its
+    # trajectory's preference, the D4MORL eta), on the other single-agent sets of the bodies that fall.
+    "mse-theta0-eta50": _prmorl("PRMORL MSE, theta 0, eta 50", "MSEPolicy", "mse", theta=0.0, bc_scale=50.0),
     # Narrow data (one central band of w_1): with theta 0 the networks never see a preference beyond the band, so
     # the extreme preferences are served by extrapolating the preference input. theta 1 trains every transition at
     # every preference, as on single-preference data, with an eta small enough for the Q term to leave the data.
