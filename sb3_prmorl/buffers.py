@@ -52,10 +52,11 @@ def n_step_transitions(
     :return: rewards ``(N, n_objectives)``, next observations ``(N, obs_dim)``, terminals ``(N,)`` and
         discounts ``(N,)``
     """
+    n_steps = check_n_steps(n_steps)
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
     steps, left = _steps_left(dataset)
-    taken = np.minimum(check_n_steps(n_steps), left)
+    taken = np.minimum(n_steps, left)
     rewards = np.zeros(dataset.rewards.shape, dtype=np.float64)
     for k in range(n_steps):
         within = (k < taken)[:, None]
@@ -75,8 +76,8 @@ def next_data_actions(dataset: MODataset, n_steps: int) -> tuple[np.ndarray, np.
     :return: the actions ``(N, act_dim)`` (those without one repeat the transition's own, masked out) and
         whether each exists ``(N,)``
     """
-    steps, left = _steps_left(dataset)
     n_steps = check_n_steps(n_steps)
+    steps, left = _steps_left(dataset)
     exists = n_steps < left
     return dataset.actions[np.where(exists, steps + n_steps, steps)], exists
 
