@@ -440,6 +440,10 @@ METHODS: dict[str, Method] = {
     "diffusion-eta1": _prmorl("PRMORL Diffusion, eta 1", "DiffusionPolicy", "diffusion", bc_scale=1.0),
     # After Flow Q-learning, not in the paper: a behaviour flow distilled into a one-step policy.
     "flow": _prmorl("PRMORL Flow", "FlowPolicy", "flow"),
+    # Half the Euler steps halve the cost of the distillation target; on trained Flow models (MOSB HalfCheetah and
+    # Walker2d medium) the 5-step target is 0.0005 to 0.001 (mean squared action) from the 10-step one, as far as
+    # the 20-step one is, and a tenth of the distillation gap.
+    "flow-euler5": _prmorl("PRMORL Flow, 5 Euler steps", "FlowPolicy", "flow", n_flow_steps=5),
     "bcp": Method("BC(P)", BCP, "MlpPolicy", "bcp"),
     "morvs": Method("MORvS(P)", MORvS, "MlpPolicy", "morvs"),
     "mocql": Method("MO-CQL", MOCQL, "MlpPolicy", "mocql"),
