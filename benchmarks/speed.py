@@ -5,6 +5,10 @@ actor step every ``policy_delay`` steps, the policy's default: 1 for MSE, Diffus
 an average step (``torch.utils.flop_counter``), the matrix multiply rate measured in the same run, and the efficiency
 ``floor time / measured time``.
 
+The policies' repeats are interleaved (one repeat of each in turn), so a change in the machine's load while the run
+goes on touches every policy alike and the ratios between them stay fair. ``--flow-steps`` times the Flow policy at
+each of several Euler step counts.
+
 ``--profile`` adds where a step's time goes (``torch.profiler``): the share in matrix multiplies, the kernels
 launched per step, and their fixed cost (the per-call time of a one-element op, measured in the same run). That
 fixed cost times the kernel count bounds what batching several models into one computation could save: batching
@@ -15,6 +19,7 @@ shares the launches, not the arithmetic.
     python benchmarks/speed.py --sizes halfcheetah --profile --output benchmarks/results/speed/speed_profile.json
     python benchmarks/speed.py --sizes halfcheetah --policies MOCQL --bf16 --steps 20 --output /tmp/mocql.json
     python benchmarks/speed.py --sizes halfcheetah --compile --output /tmp/speed_compiled.json
+    python benchmarks/speed.py --sizes halfcheetah --policies DiffusionPolicy FlowPolicy --flow-steps 10 5
 """
 
 from __future__ import annotations
@@ -24,7 +29,9 @@ import json
 import os
 import statistics
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -68,9 +75,9 @@ def matmul_rate(m: int = 256, k: int = 400, n: int = 400, seconds: float = 1.0) 
     return 2 * m * k * n * count / (time.perf_counter() - start) / 1e9
 
 
-def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool) -> PRMORL | MOCQL:
-    """A PRMORL model with ``policy``, or the MO-CQL baseline for ``"MOCQL"``."""
-    kwargs = {"dataset": dataset, "batch_size": batch_size, "seed": 0, "device": "cpu", "use_bf16": bf16}
+def build_model(policy: str, dataset: MODataset, batch_size: int, bf16: bool, **kwargs: Any) -> PRMORL | MOCQL:
+    """A PRMORL model with ``policy`` (and ``kwargs``), or the MO-CQL baseline for ``"MOCQL"``."""
+    kwargs = {"dataset": dataset, "batch_size": batch_size, "seed": 0, "device": "cpu", "use_bf16": bf16, **kwargs}
     return MOCQL(**kwargs) if policy == "MOCQL" else PRMORL(policy, **kwargs)
 
 
@@ -81,20 +88,25 @@ def step_flops(model: PRMORL | MOCQL, n_steps: int = 2) -> float:
     return counter.get_total_flops() / n_steps
 
 
-def steps_per_second(model: PRMORL | MOCQL, n_steps: int, repeats: int) -> tuple[list[float], float]:
+def interleaved_rates(models: Sequence[PRMORL | MOCQL], n_steps: int, repeats: int) -> list[tuple[list[float], float]]:
     """
-    Measured gradient steps per second of ``model.train``, one value per repeat, after a 20-step warm-up.
+    Measured gradient steps per second of each model's ``train``, one value per repeat, after a 20-step warm-up;
+    repeat ``i`` of every model runs before repeat ``i + 1`` of any.
 
-    :return: the rates and the warm-up's seconds (with ``compile_update``, mostly compilation)
+    :return: per model, the rates and the warm-up's seconds (with ``compile_update``, mostly compilation)
     """
-    with Timer() as warm_up:
-        model.train(gradient_steps=20, batch_size=model.batch_size)
-    rates = []
+    warm_ups = []
+    for model in models:
+        with Timer() as warm_up:
+            model.train(gradient_steps=20, batch_size=model.batch_size)
+        warm_ups.append(warm_up.seconds)
+    rates: list[list[float]] = [[] for _ in models]
     for _ in range(repeats):
-        with Timer() as timer:
-            model.train(gradient_steps=n_steps, batch_size=model.batch_size)
-        rates.append(n_steps / timer.seconds)
-    return rates, warm_up.seconds
+        for model, model_rates in zip(models, rates, strict=True):
+            with Timer() as timer:
+                model.train(gradient_steps=n_steps, batch_size=model.batch_size)
+            model_rates.append(n_steps / timer.seconds)
+    return list(zip(rates, warm_ups, strict=True))
 
 
 MATMUL_OPS = ("aten::mm", "aten::addmm", "aten::bmm", "aten::baddbmm")
@@ -130,6 +142,9 @@ def main() -> None:
     parser.add_argument("--bf16", action="store_true", help="train under bfloat16 autocast (use_bf16=True)")
     parser.add_argument("--compile", action="store_true", help="compile the update (compile_update=True)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's, 2 here)")
+    parser.add_argument(
+        "--flow-steps", type=int, nargs="+", default=[10], help="Euler steps of the Flow policy (a row for each)"
+    )
     parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed" / "speed.json")
     args = parser.parse_args()
@@ -144,21 +159,29 @@ def main() -> None:
     for size in args.sizes:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
-        for policy in args.policies:
-            model = build_model(policy, dataset, args.batch_size, args.bf16)
-            # FLOPs are counted uncompiled: compiling changes how the arithmetic runs, not how much there is.
-            flops = step_flops(model)
+        variants = [
+            (policy, {"n_flow_steps": n} if policy == "FlowPolicy" else {})
+            for policy in args.policies
+            for n in (args.flow_steps if policy == "FlowPolicy" else [None])
+        ]
+        models = [build_model(policy, dataset, args.batch_size, args.bf16, **kwargs) for policy, kwargs in variants]
+        # FLOPs are counted uncompiled: compiling changes how the arithmetic runs, not how much there is.
+        flops = [step_flops(model) for model in models]
+        for model in models:
             model.compile_update = args.compile
-            rates, warm_up_seconds = steps_per_second(model, args.steps, args.repeats)
+        timed = interleaved_rates(models, args.steps, args.repeats)
+        measured = zip(variants, models, flops, timed, strict=True)
+        for (policy, kwargs), model, model_flops, (rates, warm_up_seconds) in measured:
             median = statistics.median(rates)
-            floor = flops / (rate * 1e9)
+            floor = model_flops / (rate * 1e9)
             row = {
                 "size": size,
                 "policy": policy,
+                **kwargs,
                 "policy_delay": getattr(model, "policy_delay", 1),  # MO-CQL updates its actor at every step
                 "steps_per_second": round(median, 2),
                 "all_runs": [round(r, 2) for r in rates],
-                "gflop_per_step": round(flops / 1e9, 4),
+                "gflop_per_step": round(model_flops / 1e9, 4),
                 "floor_steps_per_second": round(1 / floor, 1),
                 "efficiency": round(floor * median, 3),
                 "warm_up_seconds": round(warm_up_seconds, 1),
