@@ -438,11 +438,13 @@ METHODS: dict[str, Method] = {
     # eta 100 (the paper's) outweighs the normalised Q term 10 to 100 times (eps-loss 0.1 to 1): a screen of less.
     "diffusion-eta10": _prmorl("PRMORL Diffusion, eta 10", "DiffusionPolicy", "diffusion", bc_scale=10.0),
     "diffusion-eta1": _prmorl("PRMORL Diffusion, eta 1", "DiffusionPolicy", "diffusion", bc_scale=1.0),
-    # After Flow Q-learning, not in the paper: a behaviour flow distilled into a one-step policy.
+    # After Flow Q-learning, not in the paper: a behaviour flow distilled into a one-step policy. Its cells (and
+    # those of the flow-defaults variants) before the Euler steps' default went from 10 to 5 ran 10.
     "flow": _prmorl("PRMORL Flow", "FlowPolicy", "flow"),
     # Half the Euler steps halve the cost of the distillation target; on trained Flow models (MOSB HalfCheetah and
     # Walker2d medium) the 5-step target is 0.0005 to 0.001 (mean squared action) from the 10-step one, as far as
-    # the 20-step one is, and a tenth of the distillation gap.
+    # the 20-step one is, and a tenth of the distillation gap. On HalfCheetah amateur (3 seeds) its fronts at 5k
+    # and 10k steps were those of 10 steps, and 5 became the default.
     "flow-euler5": _prmorl("PRMORL Flow, 5 Euler steps", "FlowPolicy", "flow", n_flow_steps=5),
     "bcp": Method("BC(P)", BCP, "MlpPolicy", "bcp"),
     "morvs": Method("MORvS(P)", MORvS, "MlpPolicy", "morvs"),

@@ -62,6 +62,11 @@ def table(header: list[str], rows: list[list[Any]]) -> list[str]:
     ]
 
 
+def policy_name(row: dict[str, Any]) -> str:
+    """The policy of a ``speed.py`` row, with the Flow policy's Euler steps where the row records them."""
+    return f"{row['policy']} ({row['n_flow_steps']} Euler steps)" if "n_flow_steps" in row else row["policy"]
+
+
 def speed_report() -> list[str]:
     """Gradient steps per second (``speed.py``), against the CPU's matrix-multiply floor."""
     rows = []
@@ -70,7 +75,7 @@ def speed_report() -> list[str]:
             delay = row.get("policy_delay", record.get("policy_delay", "-"))
             rows.append([
                 name, measured_on(record), cpu(record), record["machine"].get("torch_threads", "-"),
-                precision(record.get("bf16")), "yes" if record.get("compile_update") else "no", row["policy"],
+                precision(record.get("bf16")), "yes" if record.get("compile_update") else "no", policy_name(row),
                 row["size"], delay, f"{row['steps_per_second']:.1f}", f"{row['gflop_per_step']:.2f}",
                 f"{row['efficiency']:.2f}", f"{row['matmul_share']:.2f}" if "matmul_share" in row else "-",
             ])  # fmt: skip

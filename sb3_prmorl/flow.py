@@ -73,7 +73,7 @@ class FlowMatching(nn.Module):
         self,
         condition_dim: int,
         action_dim: int,
-        n_steps: int = 10,
+        n_steps: int = 5,
         hidden_dim: int = 256,
         n_layers: int = 3,
         max_action: float = 1.0,

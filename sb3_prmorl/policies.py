@@ -289,7 +289,7 @@ class FlowActor(nn.Module):
         self,
         condition_dim: int,
         action_dim: int,
-        n_steps: int = 10,
+        n_steps: int = 5,
         hidden_dim: int = 256,
         n_layers: int = 3,
         prediction: str = "action",
@@ -694,7 +694,7 @@ class DiffusionPolicy(PRMORLPolicy):
 class FlowPolicy(PRMORLPolicy):
     """
     PRMORL with a flow regulariser after Flow Q-learning (FQL; Park, Li and Levine, ICML 2025), a departure from
-    the paper: a behaviour flow learned by flow matching (10 Euler steps; its network predicts the clean action) and
+    the paper: a behaviour flow learned by flow matching (5 Euler steps; its network predicts the clean action) and
     a one-step policy ``mu(s, w_hat, z)`` distilled from it, both 3 x 256 GELU (FQL's activation) on ``[state,
     preference features]``. The Q term and acting use ``mu`` alone: one forward pass per state, at ``z = 0`` when
     deterministic and ``z ~ N(0, I)`` otherwise. The behaviour term ``L_bc`` is the flow-matching loss plus the

@@ -90,7 +90,8 @@ class PRMORL(OfflineMOAlgorithm):
     :param n_critics: size of the critic ensemble
     :param n_diffusion_steps: denoising steps T of the Diffusion policy
     :param n_action_candidates: actions sampled per state by the Diffusion policy when acting
-    :param n_flow_steps: Euler steps of the Flow policy's behaviour flow
+    :param n_flow_steps: Euler steps of the Flow policy's behaviour flow (FQL takes 10; 5 gave the same fronts on
+        D4MORL HalfCheetah amateur, 3 seeds, at 1.2 times the steps per second)
     :param ema_decay: EMA decay of the Diffusion policy's target actor
     :param ema_start: gradient step after which the Diffusion target actor starts to follow the actor
     :param ema_every: gradient steps between EMA updates
@@ -152,7 +153,7 @@ class PRMORL(OfflineMOAlgorithm):
         n_critics: int = 2,
         n_diffusion_steps: int = 5,
         n_action_candidates: int = 50,
-        n_flow_steps: int = 10,
+        n_flow_steps: int = 5,
         ema_decay: float = 0.995,
         ema_start: int = 1000,
         ema_every: int = 5,

@@ -29,6 +29,22 @@ def test_same_predictions_after_load(policy, tmp_path):
     assert "dataset" not in saved and "replay_buffer" not in saved
 
 
+def test_flow_keeps_the_euler_steps_it_was_saved_with(tmp_path):
+    # Models saved before the default went from 10 Euler steps to 5 must keep their own flow.
+    dataset = tradeoff_dataset(n_trajectories=50)
+    small = {"critic_arch": (64, 64), "actor_kwargs": {"hidden_dim": 64}}  # the Euler steps left to n_flow_steps
+    kwargs = {"batch_size": 32, "seed": 0, "policy_kwargs": small}
+    model = PRMORL("FlowPolicy", dataset=dataset, n_flow_steps=10, **kwargs)
+    assert PRMORL("FlowPolicy", dataset=dataset, **kwargs).actor.n_steps == 5
+    model.learn(5)
+    model.save(tmp_path / "model")
+    loaded = PRMORL.load(tmp_path / "model.zip")
+    assert loaded.n_flow_steps == 10 and loaded.actor.n_steps == 10
+    conditions, noise = th.randn(8, loaded.actor.one_step[0].in_features - 2), th.randn(8, 2)
+    with th.no_grad():
+        th.testing.assert_close(loaded.actor.flow.sample(conditions, noise), model.actor.flow.sample(conditions, noise))
+
+
 def test_training_continues_after_load(tmp_path):
     dataset = tradeoff_dataset(n_trajectories=200)
     model = PRMORL("MSEPolicy", dataset=dataset, batch_size=32, seed=0, policy_kwargs=small_policy_kwargs("MSEPolicy"))
