@@ -27,10 +27,11 @@ from sb3_prmorl.preferences import behaviour_preferences
 TOP_RETURN_FRACTION = 0.75
 #: Below this spread of behaviour preferences the data are single-preference. Measured on the ten datasets of the
 #: benchmark tables: single-preference MOSB medium sets 0.011 to 0.035, D4MORL sets 0.089 (the narrow band) to 0.78.
-#: It misreads two single-agent sets made since as multi-preference: MOSB Hopper medium-replay (0.186: only 3 of
-#: its 563 trajectories count, one an outlier) and the three-objective Hopper medium (0.084). On the Hopper
-#: medium-replay data the misread settings do far better than the single-preference ones (MSE, 3 seeds, 5k steps:
-#: 1.41 D against 0.10 D; docs/benchmarks/mosb.md).
+#: It misreads three single-agent sets made since as multi-preference: MOSB Hopper medium-replay (0.186: only 3 of
+#: its 563 trajectories count, one an outlier), MOSB Walker2d medium-replay (0.278: 6 of 438 count, one an
+#: outlier) and the three-objective Hopper medium (0.084). On the Hopper medium-replay data the misread settings do
+#: far better than the single-preference ones (MSE, 3 seeds, 5k steps: 1.41 D against 0.10 D;
+#: docs/benchmarks/mosb.md).
 SINGLE_PREFERENCE_SPREAD = 0.05
 #: The percentiles whose distance is the spread (robust to a few odd trajectories).
 SPREAD_PERCENTILES = (5.0, 95.0)

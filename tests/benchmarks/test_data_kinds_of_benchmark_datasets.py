@@ -21,14 +21,19 @@ def test_the_summaries_cover_both_tables() -> None:
         "mosb-halfcheetah-medium",
         "mosb-halfcheetah-medium-replay",
         "mosb-hopper-medium",
+        "mosb-hopper-medium-replay",
         "mosb-walker2d-medium",
+        "mosb-walker2d-medium-replay",
     }
     assert {"halfcheetah-amateur", "halfcheetah-expert", "swimmer-amateur", "swimmer-expert"} <= set(SUMMARIES)
 
 
 #: Single-agent sets the spread check reads as multi-preference (see sb3_prmorl.settings_from_data): strict, so a
 #: check that comes to read them right is noticed. On Hopper medium-replay the misread settings work far better.
-MISREAD = {"mosb-hopper-medium-replay": "3 trajectories within 75% of the best return sum, one an outlier: 0.186"}
+MISREAD = {
+    "mosb-hopper-medium-replay": "3 trajectories within 75% of the best return sum, one an outlier: 0.186",
+    "mosb-walker2d-medium-replay": "6 trajectories within 75% of the best return sum, one at 0.26 (others 0.53-0.60)",
+}
 
 
 @pytest.mark.parametrize(
