@@ -21,4 +21,4 @@ def test_train_policy_flow(dataset_file, tmp_path):
     ]
     assert main([*args, "--output", str(run)]) == 0
     model = PRMORL.load(run / "model.zip")
-    assert isinstance(model.policy, FlowPolicy) and model.policy.actor.n_steps == 10
+    assert isinstance(model.policy, FlowPolicy) and model.policy.actor.n_steps == 5  # the library's Euler steps
