@@ -143,7 +143,7 @@ def main() -> None:
     parser.add_argument("--compile", action="store_true", help="compile the update (compile_update=True)")
     parser.add_argument("--threads", type=int, help="torch threads (default: torch's, 2 here)")
     parser.add_argument(
-        "--flow-steps", type=int, nargs="+", default=[10], help="Euler steps of the Flow policy (a row for each)"
+        "--flow-steps", type=int, nargs="+", help="Flow policy's Euler steps, a row for each (default: the library's)"
     )
     parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed" / "speed.json")
@@ -159,10 +159,11 @@ def main() -> None:
     for size in args.sizes:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
+        flow_variants = [{"n_flow_steps": n} for n in args.flow_steps] if args.flow_steps else [{}]
         variants = [
-            (policy, {"n_flow_steps": n} if policy == "FlowPolicy" else {})
+            (policy, kwargs)
             for policy in args.policies
-            for n in (args.flow_steps if policy == "FlowPolicy" else [None])
+            for kwargs in (flow_variants if policy == "FlowPolicy" else [{}])
         ]
         models = [build_model(policy, dataset, args.batch_size, args.bf16, **kwargs) for policy, kwargs in variants]
         # FLOPs are counted uncompiled: compiling changes how the arithmetic runs, not how much there is.
@@ -171,13 +172,14 @@ def main() -> None:
             model.compile_update = args.compile
         timed = interleaved_rates(models, args.steps, args.repeats)
         measured = zip(variants, models, flops, timed, strict=True)
-        for (policy, kwargs), model, model_flops, (rates, warm_up_seconds) in measured:
+        for (policy, _), model, model_flops, (rates, warm_up_seconds) in measured:
             median = statistics.median(rates)
             floor = model_flops / (rate * 1e9)
             row = {
                 "size": size,
                 "policy": policy,
-                **kwargs,
+                # The steps the flow runs, whatever set them.
+                **({"n_flow_steps": model.actor.n_steps} if policy == "FlowPolicy" else {}),
                 "policy_delay": getattr(model, "policy_delay", 1),  # MO-CQL updates its actor at every step
                 "steps_per_second": round(median, 2),
                 "all_runs": [round(r, 2) for r in rates],

@@ -23,6 +23,9 @@ from torch import nn
 
 #: What the flow's network outputs.
 PREDICTIONS = ("action", "velocity")
+#: Euler steps of the sampler: FQL takes 10; 5 gave the same fronts on D4MORL HalfCheetah amateur (3 seeds) at 1.2
+#: times the Flow policy's training steps per second (docs/benchmarks/speed.md).
+DEFAULT_EULER_STEPS = 5
 
 
 class VelocityField(nn.Module):
@@ -73,7 +76,7 @@ class FlowMatching(nn.Module):
         self,
         condition_dim: int,
         action_dim: int,
-        n_steps: int = 5,
+        n_steps: int = DEFAULT_EULER_STEPS,
         hidden_dim: int = 256,
         n_layers: int = 3,
         max_action: float = 1.0,

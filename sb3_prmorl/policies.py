@@ -22,7 +22,7 @@ from torch.nn import functional as F
 
 from sb3_prmorl.activations import mish
 from sb3_prmorl.diffusion import GaussianDiffusion
-from sb3_prmorl.flow import FlowMatching
+from sb3_prmorl.flow import DEFAULT_EULER_STEPS, FlowMatching
 from sb3_prmorl.safe_pickle import load_policy
 
 #: Added to the dataset's state standard deviation before dividing (SPEC).
@@ -289,7 +289,7 @@ class FlowActor(nn.Module):
         self,
         condition_dim: int,
         action_dim: int,
-        n_steps: int = 5,
+        n_steps: int = DEFAULT_EULER_STEPS,
         hidden_dim: int = 256,
         n_layers: int = 3,
         prediction: str = "action",

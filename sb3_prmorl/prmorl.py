@@ -19,6 +19,7 @@ from sb3_prmorl.bc_weights import DEFAULT_BC_WEIGHT_MIN, BCWeightTable, resolve_
 from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
 from sb3_prmorl.export import export_onnx
+from sb3_prmorl.flow import DEFAULT_EULER_STEPS
 from sb3_prmorl.offline import OfflineMOAlgorithm
 from sb3_prmorl.policies import (
     CVAEPolicy,
@@ -91,7 +92,8 @@ class PRMORL(OfflineMOAlgorithm):
     :param n_diffusion_steps: denoising steps T of the Diffusion policy
     :param n_action_candidates: actions sampled per state by the Diffusion policy when acting
     :param n_flow_steps: Euler steps of the Flow policy's behaviour flow (FQL takes 10; 5 gave the same fronts on
-        D4MORL HalfCheetah amateur, 3 seeds, at 1.2 times the steps per second)
+        D4MORL HalfCheetah amateur, 3 seeds, at 1.2 times the steps per second:
+        :data:`~sb3_prmorl.flow.DEFAULT_EULER_STEPS`)
     :param ema_decay: EMA decay of the Diffusion policy's target actor
     :param ema_start: gradient step after which the Diffusion target actor starts to follow the actor
     :param ema_every: gradient steps between EMA updates
@@ -153,7 +155,7 @@ class PRMORL(OfflineMOAlgorithm):
         n_critics: int = 2,
         n_diffusion_steps: int = 5,
         n_action_candidates: int = 50,
-        n_flow_steps: int = 5,
+        n_flow_steps: int = DEFAULT_EULER_STEPS,
         ema_decay: float = 0.995,
         ema_start: int = 1000,
         ema_every: int = 5,
