@@ -357,6 +357,17 @@ METHODS: dict[str, Method] = {
         {"critic_bc_scale": 0.1},
         library_defaults=True,
     ),
+    # SAC-N's pessimism on the actor's side: five critics, and the actor climbs the lowest member's w . Q, so
+    # actions far from the data, where the members disagree, are worth less (the Walker2d medium front fell from 5k
+    # to 10k). Ten critics ran at a fifth of the default's steps per second on 2 cores, five at 0.42.
+    "flow-defaults-ens5min": Method(
+        "PRMORL Flow, library defaults, 5 critics, actor on their min",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"n_critics": 5, "actor_value": "min"},
+        library_defaults=True,
+    ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),

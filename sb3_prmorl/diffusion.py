@@ -14,6 +14,9 @@ from torch.nn import functional as F
 
 from sb3_prmorl.activations import Mish
 
+#: Denoising steps T: the paper's and Diffusion-QL's 5.
+DEFAULT_DIFFUSION_STEPS = 5
+
 
 def vp_beta_schedule(n_steps: int, beta_min: float = 0.1, beta_max: float = 10.0) -> np.ndarray:
     """
@@ -105,7 +108,7 @@ class GaussianDiffusion(nn.Module):
         self,
         condition_dim: int,
         action_dim: int,
-        n_steps: int = 5,
+        n_steps: int = DEFAULT_DIFFUSION_STEPS,
         hidden_dim: int = 256,
         n_layers: int = 3,
         time_dim: int = 16,

@@ -18,6 +18,7 @@ from sb3_prmorl.adaptation import adapt_bc_weights
 from sb3_prmorl.bc_weights import DEFAULT_BC_WEIGHT_MIN, BCWeightTable, resolve_bc_weights
 from sb3_prmorl.buffers import PreferenceBatch
 from sb3_prmorl.data.dataset import MODataset
+from sb3_prmorl.diffusion import DEFAULT_DIFFUSION_STEPS
 from sb3_prmorl.export import export_onnx
 from sb3_prmorl.flow import DEFAULT_EULER_STEPS
 from sb3_prmorl.offline import OfflineMOAlgorithm
@@ -33,6 +34,33 @@ from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preferen
 from sb3_prmorl.settings_from_data import choose_settings
 
 logger = logging.getLogger(__name__)
+
+#: How the critic ensemble scores the actor's actions in its Q term (``PRMORL(actor_value=...)``).
+ACTOR_VALUES = ("first", "min", "mean")
+
+
+def _chain_steps(
+    name: str,
+    given: int | None,
+    default: int,
+    actor_steps: int | None,
+    policy_class: type[PRMORLPolicy],
+    chain_policy: type[PRMORLPolicy],
+) -> int:
+    """
+    The sampling chain's step count: ``given``, else ``policy_kwargs["actor_kwargs"]["n_steps"]`` where the policy
+    has that chain, else the default. Both given and different is an error, so the attribute is what the actor runs.
+    """
+    if not issubclass(policy_class, chain_policy):
+        actor_steps = None
+    if given is not None and actor_steps is not None and int(given) != int(actor_steps):
+        raise ValueError(
+            f"{name}={given} and policy_kwargs['actor_kwargs']['n_steps']={actor_steps} disagree: give one of them"
+        )
+    steps = given if given is not None else actor_steps if actor_steps is not None else default
+    if int(steps) != steps or steps < 1:
+        raise ValueError(f"{name} must be a positive integer, got {steps!r}")
+    return int(steps)
 
 
 class PRMORL(OfflineMOAlgorithm):
@@ -89,11 +117,17 @@ class PRMORL(OfflineMOAlgorithm):
     :param max_grad_norm: gradient-norm clip of actor and critic; ``None`` takes the policy's default
         (Diffusion 5, others 100)
     :param n_critics: size of the critic ensemble
-    :param n_diffusion_steps: denoising steps T of the Diffusion policy
+    :param actor_value: which of the ensemble's values ``w . Q`` the actor's Q term climbs: ``"first"`` the first
+        critic's (TD3+BC's and the paper's), ``"min"`` the lowest member's per sample (SAC-N's pessimism: with more
+        critics, actions far from the data, where the members disagree, are worth less), ``"mean"`` their mean
+    :param n_diffusion_steps: denoising steps T of the Diffusion policy; ``None``:
+        ``policy_kwargs["actor_kwargs"]["n_steps"]`` where given, else
+        :data:`~sb3_prmorl.diffusion.DEFAULT_DIFFUSION_STEPS` (the paper's 5); given both ways, the two must agree
     :param n_action_candidates: actions sampled per state by the Diffusion policy when acting
     :param n_flow_steps: Euler steps of the Flow policy's behaviour flow (FQL takes 10; 5 gave the same fronts on
         D4MORL HalfCheetah amateur, 3 seeds, at 1.2 times the steps per second:
-        :data:`~sb3_prmorl.flow.DEFAULT_EULER_STEPS`)
+        :data:`~sb3_prmorl.flow.DEFAULT_EULER_STEPS`); ``None``: ``policy_kwargs["actor_kwargs"]["n_steps"]`` where
+        given, else that default. Given both ways with different values, the model refuses to build
     :param ema_decay: EMA decay of the Diffusion policy's target actor
     :param ema_start: gradient step after which the Diffusion target actor starts to follow the actor
     :param ema_every: gradient steps between EMA updates
@@ -153,9 +187,10 @@ class PRMORL(OfflineMOAlgorithm):
         policy_delay: int | None = None,
         max_grad_norm: float | None = None,
         n_critics: int = 2,
-        n_diffusion_steps: int = 5,
+        actor_value: str = "first",
+        n_diffusion_steps: int | None = None,
         n_action_candidates: int = 50,
-        n_flow_steps: int = DEFAULT_EULER_STEPS,
+        n_flow_steps: int | None = None,
         ema_decay: float = 0.995,
         ema_start: int = 1000,
         ema_every: int = 5,
@@ -214,10 +249,18 @@ class PRMORL(OfflineMOAlgorithm):
         self.preference_input = preference_input
         self.policy_delay = policy_delay
         self.max_grad_norm = max_grad_norm
+        if actor_value not in ACTOR_VALUES:
+            raise ValueError(f"actor_value must be one of {ACTOR_VALUES}, got {actor_value!r}")
         self.n_critics = n_critics
-        self.n_diffusion_steps = n_diffusion_steps
+        self.actor_value = actor_value
+        actor_steps = (policy_kwargs or {}).get("actor_kwargs", {}).get("n_steps")
+        self.n_diffusion_steps = _chain_steps(
+            "n_diffusion_steps", n_diffusion_steps, DEFAULT_DIFFUSION_STEPS, actor_steps, policy_class, DiffusionPolicy
+        )
         self.n_action_candidates = n_action_candidates
-        self.n_flow_steps = n_flow_steps
+        self.n_flow_steps = _chain_steps(
+            "n_flow_steps", n_flow_steps, DEFAULT_EULER_STEPS, actor_steps, policy_class, FlowPolicy
+        )
         self.ema_decay = ema_decay
         self.ema_start = ema_start
         self.ema_every = ema_every
@@ -430,11 +473,13 @@ class PRMORL(OfflineMOAlgorithm):
     def _actor_loss(self, batch: PreferenceBatch, conditions: th.Tensor) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         """Eq. 14: ``mean[-(1 - w_bc) lambda w . Q(s, pi) + w_bc eta L_bc]``, with its BC term and lambda."""
         policy_actions, bc_loss = self.policy.actions_and_bc_loss(conditions, batch.actions)
-        # The first critic scores the actor (TD3+BC); its weights get no gradient from this loss.
+        # The critics' weights get no gradient from this loss; only the members that score the actor are run.
+        members = slice(0, 1) if self.actor_value == "first" else slice(None)
         q_policy = self.critic(
-            self.policy.critic_input(conditions, policy_actions), members=slice(0, 1), detach_params=True
-        )[0].float()
-        utility = (q_policy * batch.preferences).sum(dim=1)
+            self.policy.critic_input(conditions, policy_actions), members=members, detach_params=True
+        ).float()
+        utilities = (q_policy * batch.preferences).sum(dim=2)
+        utility = utilities.min(dim=0).values if self.actor_value == "min" else utilities.mean(dim=0)
         scale = 1.0 / utility.abs().mean().detach().clamp_min(1e-8)
         bc_loss = bc_loss.float()
         bc_weight = batch.bc_weights.squeeze(1)

@@ -189,7 +189,8 @@ def small_policy_kwargs(policy: str) -> dict[str, Any]:
     if policy in actor:
         kwargs["actor_kwargs"] = actor[policy]
     else:
-        kwargs["actor_kwargs"] = {"hidden_dim": 64, "n_steps": 5}
+        # The chain's steps are left to PRMORL's n_diffusion_steps / n_flow_steps.
+        kwargs["actor_kwargs"] = {"hidden_dim": 64}
     return kwargs
 
 

@@ -102,3 +102,29 @@ def test_flow_q_term_is_normalised_and_trains_the_one_step_policy_only(critic_sc
     with th.no_grad():
         loss, bc_loss, _ = model._actor_loss(batch._replace(bc_weights=th.ones(4, 1)), conditions)
     assert loss.item() == pytest.approx(ETA * bc_loss.item(), rel=1e-5)
+
+
+def member_utilities(actions: np.ndarray) -> np.ndarray:
+    """``w . Q_m(s, a)`` of both :class:`ActionCritic` members (scale 1), shape ``(2, batch)``."""
+    first = np.concatenate((3.0 + actions, 2.0 - actions), axis=1)
+    second = np.concatenate((1.0 + 2.0 * actions, 5.0 - actions), axis=1)
+    return np.stack([(values * PREFERENCES.numpy()).sum(axis=1) for values in (first, second)])
+
+
+@pytest.mark.parametrize("actor_value", ["first", "min", "mean"])
+def test_actor_value_chooses_which_members_score_the_actor(actor_value):
+    model = small_model("MSEPolicy")
+    model.actor_value = actor_value
+    # w_bc = 0.5 on every row: the loss is half the Q term plus half the BC term, whose lambda is mean |utility|.
+    loss, bc_loss, scale, actions, _ = actor_loss(model, 1.0, [0.5] * 4)
+    utilities = member_utilities(actions)
+    expected_utility = {"first": utilities[0], "min": utilities.min(axis=0), "mean": utilities.mean(axis=0)}
+    utility = expected_utility[actor_value]
+    assert not np.allclose(expected_utility["min"], expected_utility["first"]), "the members should disagree"
+    assert scale == pytest.approx(1.0 / np.abs(utility).mean(), rel=1e-5)
+    assert loss == pytest.approx(np.mean(0.5 * -scale * utility + 0.5 * ETA * bc_loss), rel=1e-5)
+
+
+def test_an_unknown_actor_value_is_refused():
+    with pytest.raises(ValueError, match="actor_value must be one of"):
+        PRMORL("MSEPolicy", dataset=tradeoff_dataset(20), actor_value="max")
