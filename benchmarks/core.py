@@ -457,6 +457,10 @@ METHODS: dict[str, Method] = {
     # the 20-step one is, and a tenth of the distillation gap. On HalfCheetah amateur (3 seeds) its fronts at 5k
     # and 10k steps were those of 10 steps, and 5 became the default.
     "flow-euler5": _prmorl("PRMORL Flow, 5 Euler steps", "FlowPolicy", "flow", n_flow_steps=5),
+    # Time to B on HalfCheetah amateur: with 5 Euler steps a Flow step costs an MSE step, but the front reaches B
+    # only after 10k steps (5.50e6 at 10k against B 5.66e6). The Diffusion policy's behaviour model learned faster
+    # at 1e-3 than at the paper's 3e-4; the same rate for the flow and its one-step policy.
+    "flow-lr1e-3": _prmorl("PRMORL Flow, learning rate 1e-3", "FlowPolicy", "flow", learning_rate=1e-3),
     "bcp": Method("BC(P)", BCP, "MlpPolicy", "bcp"),
     "morvs": Method("MORvS(P)", MORvS, "MlpPolicy", "morvs"),
     "mocql": Method("MO-CQL", MOCQL, "MlpPolicy", "mocql"),
