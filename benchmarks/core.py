@@ -357,6 +357,15 @@ METHODS: dict[str, Method] = {
         {"critic_bc_scale": 0.1},
         library_defaults=True,
     ),
+    # The same pessimism at the default two critics, at 0.83 of the default's steps per second rather than 0.42.
+    "flow-defaults-min": Method(
+        "PRMORL Flow, library defaults, actor on the critics' min",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"actor_value": "min"},
+        library_defaults=True,
+    ),
     # SAC-N's pessimism on the actor's side: five critics, and the actor climbs the lowest member's w . Q, so
     # actions far from the data, where the members disagree, are worth less (the Walker2d medium front fell from 5k
     # to 10k). Ten critics ran at a fifth of the default's steps per second on 2 cores, five at 0.42.
