@@ -58,24 +58,25 @@ def actor_loss(model: PRMORL, critic_scale: float, bc_weights: list[float]):
     return loss.item(), bc_loss.item(), scale.item(), actions.numpy(), batch.actions.numpy()
 
 
-def first_member_utilities(actions: np.ndarray, critic_scale: float) -> np.ndarray:
-    """``w . Q_0(s, a)`` of :class:`ActionCritic`: the first member scores the actor (TD3+BC)."""
-    values = critic_scale * np.concatenate((3.0 + actions, 2.0 - actions), axis=1)
-    return (values * PREFERENCES.numpy()).sum(axis=1)
+def member_utilities(actions: np.ndarray, critic_scale: float = 1.0) -> np.ndarray:
+    """``w . Q_m(s, a)`` of both :class:`ActionCritic` members, shape ``(2, batch)``; TD3+BC scores with the first."""
+    first = critic_scale * np.concatenate((3.0 + actions, 2.0 - actions), axis=1)
+    second = critic_scale * np.concatenate((1.0 + 2.0 * actions, 5.0 - actions), axis=1)
+    return np.stack([(values * PREFERENCES.numpy()).sum(axis=1) for values in (first, second)])
 
 
 @pytest.mark.parametrize("critic_scale", [1.0, 1000.0])
 def test_lambda_makes_the_q_term_scale_free(model, critic_scale):
     # With w_bc = 0 the loss is -mean(w . Q) / mean|w . Q|: -1 for positive values, however large they are.
     loss, _, scale, actions, _ = actor_loss(model, critic_scale, [0.0] * 4)
-    assert scale == pytest.approx(1.0 / first_member_utilities(actions, critic_scale).mean(), rel=1e-5)
+    assert scale == pytest.approx(1.0 / member_utilities(actions, critic_scale)[0].mean(), rel=1e-5)
     assert loss == pytest.approx(-1.0, rel=1e-5)
 
 
 def test_each_row_weighs_q_by_one_minus_w_bc_and_bc_by_w_bc(model):
     bc_weights = np.array([0.2, 0.5, 0.9, 1.0])
     loss, bc_loss, scale, actions, data_actions = actor_loss(model, 10.0, bc_weights.tolist())
-    utilities = first_member_utilities(actions, 10.0)
+    utilities = member_utilities(actions, 10.0)[0]
     behaviour_cloning = ((actions - data_actions) ** 2).mean(axis=1)
     q_term, bc_term = -scale * utilities, ETA * behaviour_cloning
     expected = np.mean((1.0 - bc_weights) * q_term + bc_weights * bc_term)
@@ -102,13 +103,6 @@ def test_flow_q_term_is_normalised_and_trains_the_one_step_policy_only(critic_sc
     with th.no_grad():
         loss, bc_loss, _ = model._actor_loss(batch._replace(bc_weights=th.ones(4, 1)), conditions)
     assert loss.item() == pytest.approx(ETA * bc_loss.item(), rel=1e-5)
-
-
-def member_utilities(actions: np.ndarray) -> np.ndarray:
-    """``w . Q_m(s, a)`` of both :class:`ActionCritic` members (scale 1), shape ``(2, batch)``."""
-    first = np.concatenate((3.0 + actions, 2.0 - actions), axis=1)
-    second = np.concatenate((1.0 + 2.0 * actions, 5.0 - actions), axis=1)
-    return np.stack([(values * PREFERENCES.numpy()).sum(axis=1) for values in (first, second)])
 
 
 @pytest.mark.parametrize("actor_value", ["first", "min", "mean"])
