@@ -377,6 +377,17 @@ METHODS: dict[str, Method] = {
         {"n_critics": 5, "actor_value": "min"},
         library_defaults=True,
     ),
+    # The Walker2d medium front peaked at 5k and fell by 10k with every pessimism tried: the learning rate decayed
+    # to 0 along a cosine by 20k (IQL's and ReBRAC's actor schedule) lets the networks settle where they are
+    # rather than drift on, at 0.85 of the rate at 5k and half of it at 10k.
+    "flow-defaults-cosine20k": Method(
+        "PRMORL Flow, library defaults, learning rate cosine to 0 at 20k",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"lr_decay_steps": 20_000},
+        library_defaults=True,
+    ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),
     # policy_delay 2 was MSE's default when these three were measured.
     "mse-delay2": _prmorl("PRMORL MSE, policy_delay 2 (the paper's)", "MSEPolicy", "mse", policy_delay=2),

@@ -156,11 +156,12 @@ def time_to_b_report() -> list[str]:
         rows.append([
             name, measured_on({**record, **record["runs"][0]}), record["policy"], precision(record.get("bf16")),
             record.get("threads", "-"), record["every"], "yes" if record.get("compile_update") else "no",
+            record.get("learning_rate", "default"),
             ", ".join("not reached" if s is None else f"{s:,.0f}" for s in seconds),
             "-" if median is None else f"{median:,.0f}",
         ])  # fmt: skip
-    header = ["file", "measured", "policy", "precision", "threads", "check every", "compiled", "seconds to B per seed",
-              "median s"]  # fmt: skip
+    header = ["file", "measured", "policy", "precision", "threads", "check every", "compiled", "learning rate",
+              "seconds to B per seed", "median s"]  # fmt: skip
     return [
         "# Time to B",
         "",

@@ -23,6 +23,8 @@ Usage::
     python benchmarks/time_to_b.py --dataset ... --policy DiffusionPolicy --every 10000 --candidates 10 \\
         --adapt-candidates 5 --adapt-preferences 21 --compile \
         --out benchmarks/results/time_to_b/time_to_b_diffusion_compiled.json
+    python benchmarks/time_to_b.py --dataset ... --policy FlowPolicy --learning-rate 1e-3 \\
+        --out benchmarks/results/time_to_b/time_to_b_flow_lr1e-3.json
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ def time_to_b(dataset, seed: int, behaviour_hv: float, args: argparse.Namespace)
     total = Timer()  # construction, training, adaptation and evaluation
     with total:
         kwargs = {"n_action_candidates": args.candidates} if args.policy == "DiffusionPolicy" else {}
+        if args.learning_rate is not None:
+            kwargs["learning_rate"] = args.learning_rate
         model = PRMORL(
             args.policy, dataset=dataset, seed=seed, device="cpu", use_bf16=args.bf16, compile_update=args.compile,
             **kwargs,
@@ -125,6 +129,9 @@ def main() -> None:
         action="store_true",
         help="compile the update (compile_update=True); its compilation counts as training time",
     )
+    parser.add_argument(
+        "--learning-rate", type=float, help="Adam rate of actor and critic (default: the policy's default)"
+    )
     parser.add_argument("--out", type=Path, default=RESULTS / "time_to_b" / "time_to_b.json")
     args = parser.parse_args()
     if args.adapt_candidates is not None and args.policy != "DiffusionPolicy":
@@ -146,6 +153,7 @@ def main() -> None:
         "adapt_candidates": args.adapt_candidates,
         **({} if args.adapt_preferences is None else {"adapt_preferences": args.adapt_preferences}),
         **({"compile_update": True} if args.compile else {}),
+        **({} if args.learning_rate is None else {"learning_rate": args.learning_rate}),
     }  # fmt: skip
     # Resumable: a file made with the same settings (the same data among them) keeps its finished seeds; each seed
     # is written when done.
