@@ -74,6 +74,7 @@ from core import (
     utc_now,
 )
 from curve_report import DEFAULT_OUT, load_named_dataset, report, table_path
+from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.data import MODataset
@@ -257,19 +258,53 @@ def adapted_front(
     return result
 
 
+#: Gradient steps between two rows of a cell's training log (``learn``'s default ``log_interval``, whose window the
+#: logger's running means cover).
+TRAIN_LOG_EVERY = 1000
+
+
+class TrainingLog(BaseCallback):
+    """
+    Keep the logger's running means of the ``train/*`` values (critic loss, mean Q, actor and BC losses, lambda)
+    every ``every`` gradient steps, before ``learn`` dumps and clears them: a cell's Q-value log.
+
+    :param rows: the list to append ``{"step": ..., "q_mean": ..., ...}`` rows to
+    :param every: gradient steps between two rows (a divisor of ``learn``'s ``log_interval``, so each row is the
+        mean over the steps since the last)
+    """
+
+    def __init__(self, rows: list[dict[str, float]], every: int = TRAIN_LOG_EVERY) -> None:
+        super().__init__()
+        self.rows, self.every = rows, every
+
+    def _on_step(self) -> bool:
+        if self.model.num_timesteps % self.every == 0:
+            values = {
+                key.removeprefix("train/"): float(value)
+                for key, value in self.model.logger.name_to_value.items()
+                if key.startswith("train/") and key != "train/n_updates"
+            }
+            if values:
+                self.rows.append({"step": int(self.model.num_timesteps), **values})
+        return True
+
+
 def train_cell(
     task: CellTask,
     dataset: MODataset,
     resume: tuple[dict[str, Any], Any] | None = None,
     on_checkpoint: Callable[[dict[str, Any], Any], None] | None = None,
+    train_log_every: int = TRAIN_LOG_EVERY,
 ) -> dict[str, Any]:
     """
-    Train one cell through its checkpoints, evaluating at each; returns the cell (what its JSON holds).
+    Train one cell through its checkpoints, evaluating at each; returns the cell (what its JSON holds), its
+    training log (:class:`TrainingLog`) under ``"train_log"``.
 
     :param task: the cell
     :param dataset: its training data
     :param resume: a stored cell and its model, to go on from their last checkpoint
     :param on_checkpoint: ``(cell, model)`` after each checkpoint (to store both)
+    :param train_log_every: gradient steps between two rows of the training log
     """
     spec, protocol = METHODS[task.method], task.protocol
     th.set_num_threads(protocol.threads)
@@ -292,10 +327,11 @@ def train_cell(
             on_checkpoint(cell, model)
     code = code_version()  # a resumed cell's later checkpoints may come from newer code than its first
     done = [point["step"] for point in cell["checkpoints"]]
+    training_log = TrainingLog(cell.setdefault("train_log", []), train_log_every)
     for step in (step for step in protocol.checkpoints if step > max(done, default=0)):
         load, timer = os.getloadavg()[0], Timer()
         with timer:
-            model.learn(step - model.num_timesteps, reset_num_timesteps=False)
+            model.learn(step - model.num_timesteps, callback=training_log, reset_num_timesteps=False)
         cell["train_seconds"] += timer.seconds
         final = step == max(protocol.checkpoints)
         fronts, record = evaluate_checkpoint(model, task, final)

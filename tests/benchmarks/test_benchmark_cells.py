@@ -180,3 +180,20 @@ def test_a_cell_records_its_data_and_is_not_extended_on_other_data(embedded_data
     longer = dataclasses.replace(regenerated, protocol=TINY)
     with pytest.raises(SystemExit, match=f"made on other data .*{short.name}.json"):
         lc.cells_on_other_data([longer], stored, store)
+
+
+def test_a_cell_keeps_its_training_log_across_a_resume(embedded_dataset) -> None:
+    models = []
+    first = lc.train_cell(
+        _task("mse", dataclasses.replace(TINY, checkpoints=(2,))),
+        embedded_dataset,
+        on_checkpoint=lambda cell, model: models.append(model),
+        train_log_every=2,
+    )
+    assert [row["step"] for row in first["train_log"]] == [2]
+    assert {"critic_loss", "q_mean", "actor_loss", "bc_loss", "lambda"} <= set(first["train_log"][0])
+    # The resumed cell appends to the log it stored, with the mean of its own new window.
+    longer = lc.train_cell(_task("mse"), embedded_dataset, resume=(first, models[-1]), train_log_every=2)
+    assert [row["step"] for row in longer["train_log"]] == [2, 4]
+    assert all(np.isfinite(value) for row in longer["train_log"] for value in row.values())
+    assert longer["train_log"][0]["critic_loss"] != longer["train_log"][1]["critic_loss"]
