@@ -279,11 +279,46 @@ def report(args: argparse.Namespace) -> None:
         )
         reference = data.reference(loaded[name].n_objectives)
         lines += coverage_lines(name, cells, loaded[name].behaviour_front, behaviour[name], reference)
+        lines += training_log_lines(name, cells, methods)
     lines += interval_lines(cells, behaviour)
     write_text_atomic(args.out / "report.md", "\n".join(lines) + "\n")
     write_d4morl_table(cells, behaviour, args)
     plot(cells, behaviour, args)
     plot_fronts(cells, loaded, args)
+
+
+#: The training-log values that the report shows, in its column order.
+TRAINING_LOG_COLUMNS = ("q_mean", "critic_loss", "lambda", "bc_loss")
+
+
+def training_log_lines(name: str, cells: list[dict[str, Any]], methods: dict[str, Method]) -> list[str]:
+    """
+    The cells' training logs (``learning_curves.TrainingLog``) on one dataset: the mean over seeds (± std) of each
+    logged value in the 1,000 steps before the first log row and before each checkpoint, per method.
+    """
+    logged: dict[str, list[dict[str, Any]]] = {}
+    for cell in cells:
+        if cell["dataset"] == name and cell.get("train_log"):
+            logged.setdefault(cell["method"], []).append(cell)
+    if not logged:
+        return []
+    lines = [
+        "### Training log",
+        "",
+        "Means over the 1,000 gradient steps before each step shown (q_mean: the critics' mean value of the data's "
+        "actions, over members and objectives; lambda: the actor's Q-term scale, 1 / mean |w . Q|).",
+        "",
+        "| method | step | seeds | " + " | ".join(TRAINING_LOG_COLUMNS) + " |",
+        "| --- | --- | --- | " + " | ".join("---" for _ in TRAINING_LOG_COLUMNS) + " |",
+    ]
+    for method, method_cells in sorted(logged.items()):
+        steps = {row["step"] for cell in method_cells for row in cell["train_log"]}
+        shown = sorted(({min(steps)} | {p["step"] for c in method_cells for p in c["checkpoints"]}) & steps)
+        for step in shown:
+            rows = [row for cell in method_cells for row in cell["train_log"] if row["step"] == step]
+            values = [format_value([row[key] for row in rows if key in row]) for key in TRAINING_LOG_COLUMNS]
+            lines.append(f"| {methods[method].label} | {step} | {len(rows)} | " + " | ".join(values) + " |")
+    return [*lines, ""]
 
 
 def interval_lines(cells: list[dict[str, Any]], behaviour: dict[str, float], reference: str = "bcp") -> list[str]:

@@ -14,6 +14,7 @@ from curve_report import (
     precision_line,
     report_methods,
     table_path,
+    training_log_lines,
 )
 
 
@@ -28,6 +29,22 @@ def test_inside_is_the_per_objective_box_of_the_behaviour_preferences_bounds_inc
 def _cell(seed: int, returns: list[list[float]]) -> dict:
     point = {"step": 10, "adapted": {"mean_returns": returns}}
     return {"dataset": "halfcheetah-amateur", "method": "mse", "seed": seed, "checkpoints": [point]}
+
+
+def test_the_training_log_shows_each_value_at_the_first_row_and_the_checkpoints_over_seeds() -> None:
+    def logged(seed: int, q_means: list[float]) -> dict:
+        rows = [{"step": 1000 * (i + 1), "q_mean": q, "critic_loss": 1.0} for i, q in enumerate(q_means)]
+        return {**_cell(seed, []), "checkpoints": [{"step": 2000}, {"step": 3000}], "train_log": rows}
+
+    cells = [logged(0, [10.0, 20.0, 40.0]), logged(1, [30.0, 40.0, 80.0]), _cell(2, [])]  # seed 2 logged nothing
+    lines = training_log_lines("halfcheetah-amateur", cells, report_methods(cells))
+    assert lines[0] == "### Training log"
+    assert lines[6:9] == [
+        "| PRMORL MSE | 1000 | 2 | 20 ± 14 | 1 ± 0 | - | - |",
+        "| PRMORL MSE | 2000 | 2 | 30 ± 14 | 1 ± 0 | - | - |",
+        "| PRMORL MSE | 3000 | 2 | 60 ± 28 | 1 ± 0 | - | - |",
+    ]
+    assert training_log_lines("swimmer-amateur", cells, report_methods(cells)) == []
 
 
 def test_front_against_b_gives_the_hypervolume_each_adds_to_the_other() -> None:
