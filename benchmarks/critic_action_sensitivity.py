@@ -104,19 +104,21 @@ def report(out: Path) -> str:
         "Made by `python benchmarks/critic_action_sensitivity.py --report` from the runs here (one JSON per run).",
         "Mean ± std over seeds (n). lambda: the actor update's 1 / mean |w . Q| at the training preferences;",
         "Q zero - corners: the critic's value of zero actions minus that of the data's signs, per objective;",
-        "|a|^2: the actor's mean squared action.",
+        "|a|^2: the actor's mean squared action; |a - a_data|^2: its mean squared distance to the data's actions.",
         "",
-        "| dataset | method | step | w | w_bc | n | lambda | Q zero - corners | actor \\|a\\|^2 |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| dataset | method | step | w | w_bc | n | lambda | Q zero - corners | actor \\|a\\|^2 | actor \\|a - a_data\\|^2 |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (dataset, method, step, preference, bc_weight), items in sorted(groups.items()):
         lambdas = [checkpoint["lambda"] for checkpoint, _ in items]
         gaps = np.array([np.subtract(row["q"]["zero"], row["q"]["corners"]) for _, row in items])
         gap = ", ".join(format_value(gaps[:, k].tolist(), digits=2) for k in range(gaps.shape[1]))
         norms = [row["actor_sq_norm"] for _, row in items]
+        distances = [row["actor_sq_distance_to_data"] for _, row in items]
         lines.append(
             f"| {dataset} | {method} | {step} | {list(preference)} | {bc_weight} | {len(items)} | "
-            f"{format_value(lambdas, digits=3)} | [{gap}] | {format_value(norms, digits=3)} |"
+            f"{format_value(lambdas, digits=3)} | [{gap}] | {format_value(norms, digits=3)} | "
+            f"{format_value(distances, digits=3)} |"
         )
     return "\n".join(lines) + "\n"
 
