@@ -106,7 +106,8 @@ def report(out: Path) -> str:
         "Q zero - corners: the critic's value of zero actions minus that of the data's signs, per objective;",
         "|a|^2: the actor's mean squared action; |a - a_data|^2: its mean squared distance to the data's actions.",
         "",
-        "| dataset | method | step | w | w_bc | n | lambda | Q zero - corners | actor \\|a\\|^2 | actor \\|a - a_data\\|^2 |",
+        "| dataset | method | step | w | w_bc | n | lambda | Q zero - corners | actor \\|a\\|^2 "
+        "| actor \\|a - a_data\\|^2 |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for (dataset, method, step, preference, bc_weight), items in sorted(groups.items()):

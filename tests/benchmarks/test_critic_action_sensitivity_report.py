@@ -25,4 +25,6 @@ def test_report_averages_the_seeds_and_subtracts_corner_values_from_zero_values(
     (tmp_path / "d_m_s0.json").write_text(json.dumps(run(0, 0.01, [1.0, 5.0], [0.0, 2.0], 2.0, 0.5)))
     (tmp_path / "d_m_s1.json").write_text(json.dumps(run(1, 0.03, [3.0, 5.0], [2.0, 1.0], 3.0, 0.7)))
     lines = [line for line in report(tmp_path).splitlines() if line.startswith("| d | m |")]
-    assert lines == ["| d | m | 5000 | [0.0, 1.0] | 0.2 | 2 | 0.02 ± 0.014 | [1 ± 0, 3.5 ± 0.71] | 2.5 ± 0.71 | 0.6 ± 0.14 |"]
+    assert lines == [
+        "| d | m | 5000 | [0.0, 1.0] | 0.2 | 2 | 0.02 ± 0.014 | [1 ± 0, 3.5 ± 0.71] | 2.5 ± 0.71 | 0.6 ± 0.14 |"
+    ]
