@@ -347,6 +347,18 @@ METHODS: dict[str, Method] = {
     "flow-defaults-eta0.1": Method(
         "PRMORL Flow, library defaults, eta 0.1", PRMORL, "FlowPolicy", "flow", {"bc_scale": 0.1}, library_defaults=True
     ),
+    # lambda from the data's discounted returns rather than the critic's values: on Walker2d medium the critic's
+    # values doubled from 5k to 10k, lambda halved with them and the actor went back to the falling data. Fixed,
+    # lambda stays where the critic's converges (1 / 302 there), and eta 0.1 gives the Q term about the pull the
+    # defaults had at 5k, their best front.
+    "flow-returns-eta0.1": Method(
+        "PRMORL Flow, lambda from the data's returns, eta 0.1",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"lambda_from": "returns", "bc_scale": 0.1},
+        library_defaults=True,
+    ),
     # ReBRAC's critic-side penalty, at its Walker2d-medium beta (0.1): a target action far from the data's next
     # action is worth less, so the values the actor climbs stay near the data's where it would leave them.
     "flow-defaults-criticbc0.1": Method(

@@ -26,6 +26,8 @@ class PreferenceBatch(NamedTuple):
     next_actions: th.Tensor | None = None
     #: 1.0 where the data hold that action (the trajectory goes on past the bootstrap state), ``(batch, 1)``
     next_action_mask: th.Tensor | None = None
+    #: the data's discounted vector return from each state on (a buffer built with ``returns_to_go=True``)
+    returns_to_go: th.Tensor | None = None
 
 
 def check_n_steps(n_steps: float) -> int:
@@ -82,6 +84,40 @@ def next_data_actions(dataset: MODataset, n_steps: int) -> tuple[np.ndarray, np.
     return dataset.actions[np.where(exists, steps + n_steps, steps)], exists
 
 
+def discounted_returns_to_go(dataset: MODataset, gamma: float) -> np.ndarray:
+    """
+    Each transition's discounted vector return along its own trajectory, ``G_t = sum_k gamma^k r_{t+k}``: the
+    value of the data's own behaviour, which the critic's values approach as training goes on. Where a trajectory
+    stops at a time limit rather than a fall, the steps beyond it are taken at that trajectory's mean reward,
+    ``gamma^m mean(r) / (1 - gamma)`` (none with ``gamma = 1``), as a critic that bootstraps through the
+    truncation would value them.
+
+    :param dataset: the offline data
+    :param gamma: the discount factor, in [0, 1]
+    :return: shape ``(n_transitions, n_objectives)``, float64
+    """
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
+    rewards = dataset.rewards.astype(np.float64)
+    lengths = np.asarray(dataset.trajectory_lengths)
+    ends = dataset.trajectory_starts + lengths
+    truncated = ~np.asarray(dataset.terminals, dtype=bool)[ends - 1]
+    tail = np.zeros((len(lengths), dataset.n_objectives))
+    if gamma < 1.0:
+        mean_rewards = dataset.trajectory_returns() / lengths[:, None]
+        tail[truncated] = mean_rewards[truncated] / (1.0 - gamma)
+    returns = np.zeros_like(rewards)
+    # Backwards from every trajectory's end at once: step k sets the k-th last transition of each long enough one.
+    following = tail
+    for k in range(int(lengths.max(initial=0))):
+        alive = lengths > k
+        positions = ends[alive] - 1 - k
+        returns[positions] = rewards[positions] + gamma * following[alive]
+        following = np.zeros_like(tail)
+        following[alive] = returns[positions]
+    return returns
+
+
 def _steps_left(dataset: MODataset) -> tuple[np.ndarray, np.ndarray]:
     """Each transition's index and the steps from it to its trajectory's end, itself included."""
     lengths = np.asarray(dataset.trajectory_lengths)
@@ -111,6 +147,8 @@ class OfflineMOBuffer:
     :param gamma: the discount of those steps
     :param next_actions: also hold the data's action at each bootstrap state (:func:`next_data_actions`), which
         batches then carry
+    :param returns_to_go: also hold each transition's discounted return (:func:`discounted_returns_to_go`, at
+        ``gamma``), which batches then carry
     """
 
     def __init__(
@@ -126,6 +164,7 @@ class OfflineMOBuffer:
         n_steps: int = 1,
         gamma: float = 0.99,
         next_actions: bool = False,
+        returns_to_go: bool = False,
     ) -> None:
         if not 0.0 <= bc_weight_min <= 1.0:
             raise ValueError(f"bc_weight_min must lie in [0, 1], got {bc_weight_min}")
@@ -166,6 +205,7 @@ class OfflineMOBuffer:
             actions, exists = next_data_actions(dataset, n_steps)
             self.next_actions = scaled(actions)
             self.next_action_mask = tensor(exists.reshape(-1, 1))
+        self.returns_to_go = tensor(discounted_returns_to_go(dataset, gamma)) if returns_to_go else None
         self.trajectory_ids = th.as_tensor(dataset.trajectory_ids(), device=self.device)
         self.trajectory_preferences = tensor(trajectory_preferences)
         self.generator = th.Generator(device=self.device)
@@ -210,4 +250,5 @@ class OfflineMOBuffer:
             bc_weights=bc_weights,
             next_actions=None if self.next_actions is None else self.next_actions[indices],
             next_action_mask=None if self.next_action_mask is None else self.next_action_mask[indices],
+            returns_to_go=None if self.returns_to_go is None else self.returns_to_go[indices],
         )

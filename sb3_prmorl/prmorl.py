@@ -37,6 +37,7 @@ logger = logging.getLogger(__name__)
 
 #: How the critic ensemble scores the actor's actions in its Q term (``PRMORL(actor_value=...)``).
 ACTOR_VALUES = ("first", "min", "mean")
+LAMBDA_SOURCES = ("critic", "returns")
 
 
 def _chain_steps(
@@ -71,8 +72,9 @@ class PRMORL(OfflineMOAlgorithm):
     Paper: Lin, Q., et al. "Policy-regularized Offline Multi-objective Reinforcement Learning", AAMAS 2024.
     The critic is an ensemble of vector Q networks trained with scalarised targets; the actor minimises
     ``mean[-(1 - w_bc) * lambda * w . Q(s, pi(s, w_hat), w_hat) + w_bc * eta * L_bc]`` with
-    ``lambda = 1 / mean|w . Q|``; the behaviour-cloning weight ``w_bc`` is an extra preference dimension
-    (``w_hat = ((1 - w_bc) w, w_bc)``), so it can be tuned per preference at deployment (:meth:`adapt_weight`).
+    ``lambda = 1 / mean|w . Q|`` (or the data's returns: ``lambda_from``); the behaviour-cloning weight ``w_bc`` is
+    an extra preference dimension (``w_hat = ((1 - w_bc) w, w_bc)``), so it can be tuned per preference at
+    deployment (:meth:`adapt_weight`).
 
     ``learn(total_timesteps)`` counts gradient steps; it never steps an environment.
 
@@ -120,6 +122,12 @@ class PRMORL(OfflineMOAlgorithm):
     :param actor_value: which of the ensemble's values ``w . Q`` the actor's Q term climbs: ``"first"`` the first
         critic's (TD3+BC's and the paper's), ``"min"`` the lowest member's per sample (SAC-N's pessimism: with more
         critics, actions far from the data, where the members disagree, are worth less), ``"mean"`` their mean
+    :param lambda_from: what lambda normalises the Q term by: ``"critic"`` (the paper's, TD3+BC's)
+        ``1 / mean|w . Q(s, pi)|`` over the batch, which shrinks as the critic's values grow during training, so
+        the Q term's pull against imitation weakens as it trains on; ``"returns"``: ``1 / mean|w . G|`` of the
+        batch, with ``G`` the data's own discounted returns from its states
+        (:func:`~sb3_prmorl.buffers.discounted_returns_to_go`), the values a critic of the data converges to,
+        fixed from the first step, so that the trade-off ``eta`` sets stays the same however long it trains
     :param n_diffusion_steps: denoising steps T of the Diffusion policy; ``None``:
         ``policy_kwargs["actor_kwargs"]["n_steps"]`` where given, else
         :data:`~sb3_prmorl.diffusion.DEFAULT_DIFFUSION_STEPS` (the paper's 5); given both ways, the two must agree
@@ -188,6 +196,7 @@ class PRMORL(OfflineMOAlgorithm):
         max_grad_norm: float | None = None,
         n_critics: int = 2,
         actor_value: str = "first",
+        lambda_from: str = "critic",
         n_diffusion_steps: int | None = None,
         n_action_candidates: int = 50,
         n_flow_steps: int | None = None,
@@ -253,6 +262,9 @@ class PRMORL(OfflineMOAlgorithm):
             raise ValueError(f"actor_value must be one of {ACTOR_VALUES}, got {actor_value!r}")
         self.n_critics = n_critics
         self.actor_value = actor_value
+        if lambda_from not in LAMBDA_SOURCES:
+            raise ValueError(f"lambda_from must be one of {LAMBDA_SOURCES}, got {lambda_from!r}")
+        self.lambda_from = lambda_from
         actor_steps = (policy_kwargs or {}).get("actor_kwargs", {}).get("n_steps")
         self.n_diffusion_steps = _chain_steps(
             "n_diffusion_steps", n_diffusion_steps, DEFAULT_DIFFUSION_STEPS, actor_steps, policy_class, DiffusionPolicy
@@ -308,7 +320,11 @@ class PRMORL(OfflineMOAlgorithm):
         return kwargs
 
     def _buffer_kwargs(self) -> dict[str, Any]:
-        return {"bc_weight_min": self.bc_weight_min, "next_actions": self.critic_bc_scale > 0.0}
+        return {
+            "bc_weight_min": self.bc_weight_min,
+            "next_actions": self.critic_bc_scale > 0.0,
+            "returns_to_go": self.lambda_from == "returns",
+        }
 
     def _setup_model(self) -> None:
         # The CVAE's latent clip is an actor setting, so the data choose before the networks are built.
@@ -480,7 +496,11 @@ class PRMORL(OfflineMOAlgorithm):
         ).float()
         utilities = (q_policy * batch.preferences).sum(dim=2)
         utility = utilities.min(dim=0).values if self.actor_value == "min" else utilities.mean(dim=0)
-        scale = 1.0 / utility.abs().mean().detach().clamp_min(1e-8)
+        if self.lambda_from == "returns":
+            reference = (batch.returns_to_go * batch.preferences).sum(dim=1)
+        else:
+            reference = utility.detach()
+        scale = 1.0 / reference.abs().mean().clamp_min(1e-8)
         bc_loss = bc_loss.float()
         bc_weight = batch.bc_weights.squeeze(1)
         loss = (-(1.0 - bc_weight) * scale * utility + bc_weight * self.resolved_bc_scale * bc_loss).mean()

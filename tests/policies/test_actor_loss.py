@@ -8,6 +8,7 @@ import torch as th
 from torch import nn
 
 from sb3_prmorl import PRMORL
+from sb3_prmorl.buffers import discounted_returns_to_go
 from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 
 ETA = 2.0
@@ -122,3 +123,21 @@ def test_actor_value_chooses_which_members_score_the_actor(actor_value):
 def test_an_unknown_actor_value_is_refused():
     with pytest.raises(ValueError, match="actor_value must be one of"):
         PRMORL("MSEPolicy", dataset=tradeoff_dataset(20), actor_value="max")
+
+
+@pytest.mark.parametrize("critic_scale", [1.0, 1000.0])
+def test_lambda_from_the_returns_ignores_the_critics_scale(critic_scale):
+    model = small_model("MSEPolicy")
+    model.lambda_from = "returns"
+    model._build_buffer()
+    loss, _, scale, actions, _ = actor_loss(model, critic_scale, [0.0] * 4)
+    returns = discounted_returns_to_go(model.dataset, model.gamma)[:4]
+    expected_scale = 1.0 / np.abs((returns * PREFERENCES.numpy()).sum(axis=1)).mean()
+    assert scale == pytest.approx(expected_scale, rel=1e-5)
+    # With w_bc = 0 the Q term now grows with the critic's values rather than staying at -1.
+    assert loss == pytest.approx(-expected_scale * member_utilities(actions, critic_scale)[0].mean(), rel=1e-5)
+
+
+def test_an_unknown_lambda_source_is_refused():
+    with pytest.raises(ValueError, match="lambda_from must be one of"):
+        PRMORL("MSEPolicy", dataset=tradeoff_dataset(20), lambda_from="target")
