@@ -359,6 +359,24 @@ METHODS: dict[str, Method] = {
         {"lambda_from": "returns", "bc_scale": 0.1},
         library_defaults=True,
     ),
+    # eta 0.1's Walker2d medium front rose to 1.50 D at 20k and fell by 35k as the critic's values ran away (mean Q
+    # 305 at 21k to 4,178 at 35k, the data's discounted return 302): ReBRAC's two critic stabilisers against it.
+    "flow-defaults-eta0.1-ln": Method(
+        "PRMORL Flow, library defaults, eta 0.1, critic LayerNorm",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"bc_scale": 0.1, "policy_kwargs": {"critic_layer_norm": True}},
+        library_defaults=True,
+    ),
+    "flow-defaults-eta0.1-criticbc0.1": Method(
+        "PRMORL Flow, library defaults, eta 0.1, critic penalty 0.1",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"bc_scale": 0.1, "critic_bc_scale": 0.1},
+        library_defaults=True,
+    ),
     # ReBRAC's critic-side penalty, at its Walker2d-medium beta (0.1): a target action far from the data's next
     # action is worth less, so the values the actor climbs stay near the data's where it would leave them.
     "flow-defaults-criticbc0.1": Method(
