@@ -84,3 +84,14 @@ def test_policy_alone_round_trips(policy, tmp_path):
     loaded = type(model.policy).load(tmp_path / "policy.pt")
     for name, tensor in model.policy.state_dict().items():
         assert th.equal(loaded.state_dict()[name], tensor), name
+
+
+def test_lambda_from_the_returns_survives_a_save_and_load(tmp_path):
+    # A model that goes on training after load must take lambda from the same place.
+    dataset = tradeoff_dataset(n_trajectories=50)
+    kwargs = {"batch_size": 32, "seed": 0, "policy_kwargs": small_policy_kwargs("MSEPolicy")}
+    PRMORL("MSEPolicy", dataset=dataset, lambda_from="returns", **kwargs).save(tmp_path / "model.zip")
+    loaded = PRMORL.load(tmp_path / "model.zip", dataset=dataset)
+    assert loaded.lambda_from == "returns"
+    assert loaded.replay_buffer.returns_to_go is not None
+    assert PRMORL("MSEPolicy", dataset=dataset, **kwargs).replay_buffer.returns_to_go is None
