@@ -37,6 +37,7 @@ logger = logging.getLogger(__name__)
 
 #: How the critic ensemble scores the actor's actions in its Q term (``PRMORL(actor_value=...)``).
 ACTOR_VALUES = ("first", "min", "mean")
+#: What lambda, the Q term's normaliser, is taken from (``PRMORL(lambda_from=...)``).
 LAMBDA_SOURCES = ("critic", "returns")
 
 
