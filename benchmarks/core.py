@@ -359,6 +359,18 @@ METHODS: dict[str, Method] = {
         {"lambda_from": "returns", "bc_scale": 0.1},
         library_defaults=True,
     ),
+    # One range of trade-offs for every body: Walker2d medium's adapted fronts lie at eta 0.1's w_bc 0.34 to 0.93,
+    # an imitation share w_bc eta / (1 - w_bc + w_bc eta) of 0.06 to 0.5, Hopper medium's at eta 1's 0.6 to 1. At
+    # eta 1 the share is w_bc itself, so w_bc drawn from U(0.02, 1) trains both ranges evenly, with lambda from the
+    # data's returns so that the trade-off does not move as the critic's values grow.
+    "flow-returns-wmin0.02": Method(
+        "PRMORL Flow, lambda from the data's returns, w_bc from 0.02",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"lambda_from": "returns", "bc_weight_min": 0.02},
+        library_defaults=True,
+    ),
     # eta 0.1's Walker2d medium front rose to 1.50 D at 20k and fell by 35k as the critic's values ran away (mean Q
     # 305 at 21k to 4,178 at 35k, the data's discounted return 302): ReBRAC's two critic stabilisers against it.
     "flow-defaults-eta0.1-ln": Method(
