@@ -16,7 +16,10 @@ Algorithm 2's choice compares. With ``--adaptations NAME=JSON ...`` (alone or be
 evaluated after adapting ``w_bc`` anew with those ``adapt_weight`` options, at the evaluation preferences with the
 cells' seed: other settings of Algorithm 2, or the oracle grid. With ``--choose-acting-range`` each model is
 evaluated once more after ``model.choose_acting_range`` (10 episodes per preference beyond the data's range in each
-mode, seeded two above the episodes) has chosen between the two.
+mode, seeded two above the episodes) has chosen between the two. With ``--flow-sampler`` beside ``--bc-weights``, a
+Flow model is evaluated once more at each fixed ``w_bc`` acting with its behaviour flow (the Euler sampler, for the
+same noise) rather than its one-step policy: how far the one-step policy's imitation end is from the behaviour model
+it is distilled from.
 
 Usage::
 
@@ -27,6 +30,8 @@ Usage::
     python benchmarks/acting_range.py --report
     python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse --bc-weights 0.2 0.5 0.9 1 \\
         --models CACHE --out benchmarks/results/bc_weight_sweep
+    python benchmarks/acting_range.py --datasets mosb-hopper-medium --methods flow-defaults --bc-weights 0.5 1 \\
+        --flow-sampler --models CACHE --out benchmarks/results/flow_imitation_end
     python benchmarks/acting_range.py --datasets mosb-walker2d-medium-replay --methods mse \\
         --adaptations 'clipped={"ratio_clip": 0.2}' 'iterations6={"n_iterations": 6}' --models CACHE \\
         --out benchmarks/results/adaptation_settings
@@ -35,7 +40,9 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -74,6 +81,7 @@ class Variant:
         stored table)
     :param choose: let ``model.choose_acting_range`` set ``act_within_data_preferences`` from its own episodes
         (then ``within_data`` is ignored)
+    :param flow_sampler: act with a Flow model's behaviour flow rather than its one-step policy
     """
 
     name: str
@@ -81,6 +89,7 @@ class Variant:
     bc_weight: float | None = None
     adapt: dict[str, Any] | None = None
     choose: bool = False
+    flow_sampler: bool = False
 
 
 def variants(args: argparse.Namespace) -> list[Variant]:
@@ -89,12 +98,35 @@ def variants(args: argparse.Namespace) -> list[Variant]:
         chosen = [Variant("given_preference", within_data=False), Variant("within_data", within_data=True)]
     else:
         chosen = [Variant("as_trained")] + [Variant(f"w_bc_{w:g}", bc_weight=w) for w in args.bc_weights or []]
+        if args.flow_sampler:
+            chosen += [Variant(f"flow_w_bc_{w:g}", bc_weight=w, flow_sampler=True) for w in args.bc_weights or []]
         for spec in args.adaptations or []:
             label, _, options = spec.partition("=")
             chosen.append(Variant(f"adapt_{label}", adapt=json.loads(options or "{}")))
     if args.choose_acting_range:
         chosen.append(Variant("chosen", choose=True))
     return chosen
+
+
+@contextlib.contextmanager
+def acting_with_behaviour_flow(model: PRMORL) -> Iterator[None]:
+    """Within the block, a Flow model acts with its behaviour flow's Euler sampler (the one-step policy's noise
+    convention: ``z = 0`` when deterministic) instead of its one-step policy."""
+    actor = model.policy.actor
+    if not hasattr(actor, "flow"):
+        raise ValueError(f"--flow-sampler needs a Flow model, got a {model.policy_class.__name__}")
+
+    def flow_sample(condition: th.Tensor, deterministic: bool = False, noise: th.Tensor | None = None) -> th.Tensor:
+        if noise is None:
+            shape = (condition.shape[0], actor.action_dim)
+            noise = th.zeros(shape) if deterministic else th.randn(shape)
+        return actor.flow.sample(condition, noise)
+
+    actor.sample = flow_sample
+    try:
+        yield
+    finally:
+        del actor.sample
 
 
 def run_cell(
@@ -146,7 +178,8 @@ def run_cell(
             with Timer() as choosing:
                 choice = model.choose_acting_range(data.env_id, preferences, seed=seed + 2).as_dict()
             choice["seconds"] = choosing.seconds
-        with Timer() as timer:
+        acting = acting_with_behaviour_flow(model) if variant.flow_sampler else contextlib.nullcontext()
+        with Timer() as timer, acting:
             result = evaluate_pareto_front(
                 model, data.env_id, preferences, n_episodes=args.episodes, bc_weight=variant.bc_weight, seed=seed
             )
@@ -243,6 +276,11 @@ def main() -> None:
         "--choose-acting-range",
         action="store_true",
         help="also evaluate after model.choose_acting_range has set act_within_data_preferences from its own episodes",
+    )
+    parser.add_argument(
+        "--flow-sampler",
+        action="store_true",
+        help="with --bc-weights: also evaluate a Flow model at each of them acting with its behaviour flow",
     )
     parser.add_argument("--cache-data", type=Path, default=Path("benchmarks/cache"))
     parser.add_argument("--out", type=Path, default=RESULTS / "acting_range")

@@ -8,6 +8,8 @@ from pathlib import Path
 import acting_range
 import core
 import numpy as np
+import pytest
+import torch as th
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.toy import small_policy_kwargs
@@ -16,13 +18,18 @@ NAME = "halfcheetah-amateur_mse_s0"
 
 
 def _args(
-    tmp_path: Path, bc_weights: list[float] | None, adaptations: list[str] | None = None, choose: bool = False
+    tmp_path: Path,
+    bc_weights: list[float] | None,
+    adaptations: list[str] | None = None,
+    choose: bool = False,
+    flow_sampler: bool = False,
 ) -> argparse.Namespace:
     return argparse.Namespace(
         models=tmp_path / "models",
         bc_weights=bc_weights,
         adaptations=adaptations,
         choose_acting_range=choose,
+        flow_sampler=flow_sampler,
         preferences=3,
         episodes=1,
         diffusion_candidates=4,
@@ -123,3 +130,31 @@ def test_as_trained_keeps_the_models_own_acting_range(embedded_dataset, tmp_path
     assert within["act_within_data_preferences"] and not given["act_within_data_preferences"]
     # The grid's ends lie beyond the data's preferences, so the two ranges act apart there; as trained is within.
     assert as_trained["mean_returns"] == within["mean_returns"] != given["mean_returns"]
+
+
+def test_a_flow_model_acts_with_its_behaviour_flow_within_the_block(embedded_dataset) -> None:
+    model = PRMORL("FlowPolicy", dataset=embedded_dataset, seed=0, policy_kwargs=small_policy_kwargs("FlowPolicy"))
+    model.learn(20)
+    observations = embedded_dataset.observations[:4]
+    preferences = np.full((4, 2), 0.5)
+    one_step = model.predict_batch(observations, preferences)
+    with acting_range.acting_with_behaviour_flow(model):
+        flow = model.predict_batch(observations, preferences)
+    conditions = model._conditions(
+        model.policy.normalize_observation(th.as_tensor(observations, dtype=th.float32)),
+        th.as_tensor(preferences, dtype=th.float32),
+        th.full((4, 1), model.default_bc_weight),
+    )
+    with th.no_grad():
+        expected = model.policy.actor.flow.sample(conditions, th.zeros(4, model.policy.actor.action_dim))
+    np.testing.assert_allclose(flow, model.policy.unscale_action(expected.numpy()), atol=1e-6)
+    assert not np.allclose(flow, one_step)
+    # Outside the block the one-step policy acts again.
+    np.testing.assert_array_equal(model.predict_batch(observations, preferences), one_step)
+
+
+def test_the_flow_sampler_needs_a_flow_model(embedded_dataset, tmp_path: Path) -> None:
+    model = PRMORL("MSEPolicy", dataset=embedded_dataset, seed=0, policy_kwargs=small_policy_kwargs("MSEPolicy"))
+    with pytest.raises(ValueError, match="needs a Flow model, got a MSEPolicy"):
+        with acting_range.acting_with_behaviour_flow(model):
+            pass
