@@ -371,6 +371,25 @@ METHODS: dict[str, Method] = {
         {"lambda_from": "returns", "bc_weight_min": 0.02},
         library_defaults=True,
     ),
+    # On MOSB Hopper medium the one-step policy fell at every w_bc (Hv 0.11 to 0.12e7 at 10k) where its own behaviour
+    # flow reached the data's front (1.31 to 1.33e7; flow_imitation_end/): the residual actor acts as the flow plus
+    # (1 - w_bc) times a learned correction, so adaptation always has the flow itself at w_bc = 1.
+    "flow-residual": Method(
+        "PRMORL Flow, library defaults, residual on the flow",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"policy_kwargs": {"actor_kwargs": {"residual": True}}},
+        library_defaults=True,
+    ),
+    "flow-returns-eta0.1-residual": Method(
+        "PRMORL Flow, lambda from the data's returns, eta 0.1, residual on the flow",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"lambda_from": "returns", "bc_scale": 0.1, "policy_kwargs": {"actor_kwargs": {"residual": True}}},
+        library_defaults=True,
+    ),
     # eta 0.1's Walker2d medium front rose to 1.50 D at 20k and fell by 35k as the critic's values ran away (mean Q
     # 305 at 21k to 4,178 at 35k, the data's discounted return 302): ReBRAC's two critic stabilisers against it.
     "flow-defaults-eta0.1-ln": Method(

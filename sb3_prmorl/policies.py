@@ -276,6 +276,13 @@ class FlowActor(nn.Module):
     term; the flow only imitates, and ``mu`` is pulled to the flow's Euler output for the same ``z``, so no gradient
     runs through the Euler chain.
 
+    With ``residual``, the policy's action is the flow's Euler output for the same ``z`` plus ``(1 - w_bc)`` times
+    the one-step network's correction, so that ``w_bc = 1`` acts as the behaviour flow itself, whatever the Q term
+    did to the network (on MOSB Hopper medium the one-step policy fell where its own flow reached the data's front,
+    ``docs/benchmarks/mosb.md``). Acting then runs the Euler chain too, ``n_steps`` passes of the velocity network
+    more; in training the chain is run for the distillation target anyway. The condition's last entry is ``w_bc``
+    (both of :data:`~sb3_prmorl.preferences.PREFERENCE_INPUTS` end with it).
+
     :param condition_dim: size of ``[state, w_hat]``
     :param action_dim: action size
     :param n_steps: Euler steps of the flow's sampler
@@ -283,6 +290,7 @@ class FlowActor(nn.Module):
     :param n_layers: depth of both (GELU)
     :param prediction: what the flow's network outputs, ``"action"`` or FQL's ``"velocity"``
         (:class:`~sb3_prmorl.flow.FlowMatching`)
+    :param residual: act as the flow's output plus ``(1 - w_bc)`` times a learned correction
     """
 
     def __init__(
@@ -293,9 +301,11 @@ class FlowActor(nn.Module):
         hidden_dim: int = 256,
         n_layers: int = 3,
         prediction: str = "action",
+        residual: bool = False,
     ) -> None:
         super().__init__()
         self.action_dim = action_dim
+        self.residual = residual
         self.flow = FlowMatching(condition_dim, action_dim, n_steps, hidden_dim, n_layers, prediction=prediction)
         self.one_step = mlp(condition_dim + action_dim, action_dim, (hidden_dim,) * n_layers, nn.GELU)
 
@@ -304,13 +314,26 @@ class FlowActor(nn.Module):
         """Euler steps of the behaviour flow's sampler."""
         return self.flow.n_steps
 
-    def one_step_actions(self, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
-        """``mu(condition, z)`` before the clip to ``[-1, 1]`` (FQL's output layer is linear)."""
-        return self.one_step(th.cat((condition, noise), dim=1))
+    def one_step_actions(
+        self, condition: th.Tensor, noise: th.Tensor, flow_actions: th.Tensor | None = None
+    ) -> th.Tensor:
+        """
+        The policy's action before the clip to ``[-1, 1]`` (FQL's output layer is linear): ``mu(condition, z)``, or
+        with ``residual`` the flow's output plus ``(1 - w_bc)`` times ``mu``'s correction.
+
+        :param flow_actions: the flow's Euler output for this ``z`` where the caller has it (``residual`` only)
+        """
+        output = self.one_step(th.cat((condition, noise), dim=1))
+        if not self.residual:
+            return output
+        if flow_actions is None:
+            with th.no_grad():
+                flow_actions = self.flow.sample(condition, noise)
+        return flow_actions + (1.0 - condition[:, -1:]) * output
 
     def sample(self, condition: th.Tensor, deterministic: bool = False, noise: th.Tensor | None = None) -> th.Tensor:
         """
-        The one-step policy's action, clipped to ``[-1, 1]``.
+        The policy's action, clipped to ``[-1, 1]``.
 
         :param condition: shape ``(batch, condition_dim)``
         :param deterministic: act at ``z = 0``, the noise distribution's mode
@@ -324,13 +347,14 @@ class FlowActor(nn.Module):
         return self.one_step_actions(condition, noise).clamp(-1.0, 1.0)
 
     def distillation_loss(self, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
-        """Per-sample ``||mu(s, z) - flow(s, z)||^2`` (mean over action dimensions), the flow's output detached."""
-        return self._distillation_loss(self.one_step_actions(condition, noise), condition, noise)
+        """Per-sample ``||pi(s, z) - flow(s, z)||^2`` (mean over action dimensions), the flow's output detached."""
+        return self._policy_actions_and_distillation(condition, noise)[1]
 
-    def _distillation_loss(self, one_step_actions: th.Tensor, condition: th.Tensor, noise: th.Tensor) -> th.Tensor:
+    def _policy_actions_and_distillation(self, condition: th.Tensor, noise: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         with th.no_grad():
             target = self.flow.sample(condition, noise)
-        return (one_step_actions - target).pow(2).mean(dim=1)
+        actions = self.one_step_actions(condition, noise, target)
+        return actions, (actions - target).pow(2).mean(dim=1)
 
     def bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """
@@ -349,16 +373,14 @@ class FlowActor(nn.Module):
     def actions_and_bc_loss(self, condition: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """
         The actor update's two inputs from one pass of ``mu``, as FQL takes them: the clipped action
-        ``mu(s, z)`` for the Q term and :meth:`bc_loss` with the same ``z`` for the distillation (unclipped).
+        ``pi(s, z)`` for the Q term and :meth:`bc_loss` with the same ``z`` for the distillation (unclipped).
 
         :param condition: shape ``(batch, condition_dim)``
         :param actions: the data's actions, shape ``(batch, action_dim)``
         :return: the policy's actions ``(batch, action_dim)`` and the per-sample loss ``(batch,)``
         """
-        noise = th.randn_like(actions)
-        one_step_actions = self.one_step_actions(condition, noise)
-        bc_loss = self.flow.loss(actions, condition) + self._distillation_loss(one_step_actions, condition, noise)
-        return one_step_actions.clamp(-1.0, 1.0), bc_loss
+        policy_actions, distillation = self._policy_actions_and_distillation(condition, th.randn_like(actions))
+        return policy_actions.clamp(-1.0, 1.0), self.flow.loss(actions, condition) + distillation
 
 
 class OfflineMOPolicy(BasePolicy):

@@ -19,7 +19,7 @@ CURVE_EXPERIMENTS = ("d4morl", "mosb_d4rl_return", "mosb_policy_files")
 ACTING_RANGE_EXPERIMENTS = (
     "acting_range", "acting_range_chosen", "acting_range_full", "adaptation_settings", "bc_weight_sweep",
     "bc_weight_sweep_diffusion", "bc_weight_sweep_diffusion_1candidate", "diffusion_gap/candidates1",
-    "diffusion_gap/candidates5", "diffusion_gap/candidates50",
+    "diffusion_gap/candidates5", "diffusion_gap/candidates50", "flow_imitation_end",
 )  # fmt: skip
 
 

@@ -17,13 +17,16 @@ from sb3_prmorl.toy import small_policy_kwargs, tradeoff_dataset
 N_ROWS = 1000
 
 
-def trained_model(policy: str, preference_input: str) -> PRMORL:
+def trained_model(policy: str, preference_input: str, actor_kwargs: dict | None = None) -> PRMORL:
     """
     A briefly trained small model, in the default precision (bfloat16 where the CPU runs it fast), whose action
     bounds are not [-1, 1], so that the graph's rescaling counts.
     """
     dataset = tradeoff_dataset(300)
     dataset = dataclasses.replace(dataset, actions=1.5 * dataset.actions + 1.0, action_low=-0.5, action_high=2.5)
+    policy_kwargs = small_policy_kwargs(policy)
+    if actor_kwargs:
+        policy_kwargs = {**policy_kwargs, "actor_kwargs": {**policy_kwargs.get("actor_kwargs", {}), **actor_kwargs}}
     model = PRMORL(
         policy,
         dataset=dataset,
@@ -31,7 +34,7 @@ def trained_model(policy: str, preference_input: str) -> PRMORL:
         seed=0,
         preference_input=preference_input,
         n_action_candidates=10,
-        policy_kwargs=small_policy_kwargs(policy),
+        policy_kwargs=policy_kwargs,
     )
     return model.learn(300)
 
@@ -54,11 +57,17 @@ def run_onnx(path, inputs: dict[str, np.ndarray]) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    ("policy", "preference_input"),
-    [("MSEPolicy", "separate"), ("MSEPolicy", "augmented"), ("CVAEPolicy", "separate"), ("FlowPolicy", "separate")],
+    ("policy", "preference_input", "actor_kwargs"),
+    [
+        ("MSEPolicy", "separate", None),
+        ("MSEPolicy", "augmented", None),
+        ("CVAEPolicy", "separate", None),
+        ("FlowPolicy", "separate", None),
+        ("FlowPolicy", "augmented", {"residual": True}),
+    ],
 )
-def test_onnx_reproduces_predict(policy, preference_input, tmp_path):
-    model = trained_model(policy, preference_input)
+def test_onnx_reproduces_predict(policy, preference_input, actor_kwargs, tmp_path):
+    model = trained_model(policy, preference_input, actor_kwargs)
     model.use_bf16 = True  # the graph is float32 all the same
     path = model.export_onnx(tmp_path / "policy.onnx")
     inputs = random_inputs(model, np.random.default_rng(1))
