@@ -7,7 +7,7 @@ an average step (``torch.utils.flop_counter``), the matrix multiply rate measure
 
 The policies' repeats are interleaved (one repeat of each in turn), so a change in the machine's load while the run
 goes on touches every policy alike and the ratios between them stay fair. ``--flow-steps`` times the Flow policy at
-each of several Euler step counts.
+each of several Euler step counts, ``--flow-residual`` with its residual actor beside the one-step one.
 
 ``--profile`` adds where a step's time goes (``torch.profiler``): the share in matrix multiplies, the kernels
 launched per step, and their fixed cost (the per-call time of a one-element op, measured in the same run). That
@@ -20,6 +20,7 @@ shares the launches, not the arithmetic.
     python benchmarks/speed.py --sizes halfcheetah --policies MOCQL --bf16 --steps 20 --output /tmp/mocql.json
     python benchmarks/speed.py --sizes halfcheetah --compile --output /tmp/speed_compiled.json
     python benchmarks/speed.py --sizes halfcheetah --policies DiffusionPolicy FlowPolicy --flow-steps 10 5
+    python benchmarks/speed.py --sizes halfcheetah --policies MSEPolicy FlowPolicy --flow-residual
 """
 
 from __future__ import annotations
@@ -145,6 +146,9 @@ def main() -> None:
     parser.add_argument(
         "--flow-steps", type=int, nargs="+", help="Flow policy's Euler steps, a row for each (default: the library's)"
     )
+    parser.add_argument(
+        "--flow-residual", action="store_true", help="also time the Flow policy with its residual actor"
+    )
     parser.add_argument("--profile", action="store_true", help="also record where a step's time goes")
     parser.add_argument("--output", type=Path, default=RESULTS / "speed" / "speed.json")
     args = parser.parse_args()
@@ -160,6 +164,9 @@ def main() -> None:
         obs_dim, act_dim = SIZES[size]
         dataset = synthetic_dataset(obs_dim, act_dim)
         flow_variants = [{"n_flow_steps": n} for n in args.flow_steps] if args.flow_steps else [{}]
+        if args.flow_residual:
+            residual = {"policy_kwargs": {"actor_kwargs": {"residual": True}}}
+            flow_variants += [{**kwargs, **residual} for kwargs in flow_variants]
         variants = [
             (policy, kwargs)
             for policy in args.policies
@@ -180,6 +187,7 @@ def main() -> None:
                 "policy": policy,
                 # The steps the flow runs, whatever set them.
                 **({"n_flow_steps": model.actor.n_steps} if policy == "FlowPolicy" else {}),
+                **({"residual": True} if getattr(model.actor, "residual", False) else {}),
                 "policy_delay": getattr(model, "policy_delay", 1),  # MO-CQL updates its actor at every step
                 "steps_per_second": round(median, 2),
                 "all_runs": [round(r, 2) for r in rates],
