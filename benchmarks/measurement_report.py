@@ -63,8 +63,11 @@ def table(header: list[str], rows: list[list[Any]]) -> list[str]:
 
 
 def policy_name(row: dict[str, Any]) -> str:
-    """The policy of a ``speed.py`` row, with the Flow policy's Euler steps where the row records them."""
-    return f"{row['policy']} ({row['n_flow_steps']} Euler steps)" if "n_flow_steps" in row else row["policy"]
+    """The policy of a ``speed.py`` row, with the Flow policy's Euler steps and residual actor where the row records
+    them."""
+    details = [f"{row['n_flow_steps']} Euler steps"] if "n_flow_steps" in row else []
+    details += ["residual actor"] if row.get("residual") else []
+    return f"{row['policy']} ({', '.join(details)})" if details else row["policy"]
 
 
 def speed_report() -> list[str]:
