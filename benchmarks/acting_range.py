@@ -110,23 +110,20 @@ def variants(args: argparse.Namespace) -> list[Variant]:
 
 @contextlib.contextmanager
 def acting_with_behaviour_flow(model: PRMORL) -> Iterator[None]:
-    """Within the block, a Flow model acts with its behaviour flow's Euler sampler (the one-step policy's noise
-    convention: ``z = 0`` when deterministic) instead of its one-step policy."""
+    """Within the block, a Flow model acts with its behaviour flow's Euler sampler instead of its one-step policy,
+    for the noise that ``FlowActor.sample`` draws (``z = 0`` when deterministic)."""
     actor = model.policy.actor
     if not hasattr(actor, "flow"):
         raise ValueError(f"--flow-sampler needs a Flow model, got a {model.policy_class.__name__}")
 
-    def flow_sample(condition: th.Tensor, deterministic: bool = False, noise: th.Tensor | None = None) -> th.Tensor:
-        if noise is None:
-            shape = (condition.shape[0], actor.action_dim)
-            noise = th.zeros(shape) if deterministic else th.randn(shape)
+    def flow_actions(condition: th.Tensor, noise: th.Tensor, _: th.Tensor | None = None) -> th.Tensor:
         return actor.flow.sample(condition, noise)
 
-    actor.sample = flow_sample
+    actor.one_step_actions = flow_actions
     try:
         yield
     finally:
-        del actor.sample
+        del actor.one_step_actions
 
 
 def run_cell(
