@@ -69,3 +69,10 @@ def test_the_own_preference_report_is_rebuilt_from_its_cells(tmp_path) -> None:
     out = rebuild("own_preference.py", "own_preference", tmp_path)
     expected = (RESULTS / "own_preference" / "report.md").read_text(encoding="utf-8")
     assert (out / "report.md").read_text(encoding="utf-8") == expected
+
+
+def test_the_mosb_summary_is_rebuilt_from_the_mosb_cells(tmp_path) -> None:
+    command = [sys.executable, str(RESULTS.parent / "mosb_summary.py"), "--out", str(tmp_path)]
+    subprocess.run(command, check=True, capture_output=True, timeout=600)
+    expected = (RESULTS / "mosb_summary" / "report.md").read_text(encoding="utf-8")
+    assert (tmp_path / "report.md").read_text(encoding="utf-8") == expected
