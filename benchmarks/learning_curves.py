@@ -321,6 +321,10 @@ def train_cell(
         }  # fmt: skip
         if cell["code"]["library_changes"]:
             cell["code"]["allowed_dirty"] = True
+        # What the library chose from the data (theta, eta, actor settings), which a method of library defaults
+        # leaves to the version that trained it.
+        if getattr(model, "settings_from_data", None) is not None:
+            cell["settings_from_data"] = model.settings_from_data
     if resume is not None and task.lacks_final_adaptation(cell["checkpoints"]):
         complete_final_adaptation(model, task, cell)
         if on_checkpoint is not None:

@@ -38,6 +38,8 @@ def test_a_cell_runs_its_checkpoints_and_resumes_where_it_stopped(embedded_datas
     assert set(cell["checkpoints"][0]) >= {"fixed", "adapted", "protocol"}
     assert cell["checkpoints"][0]["protocol"]["max_steps"] == 3 and cell["code"]["commit"]
     assert store.load(first.name) == cell and (tmp_path / f"{first.name}.zip").is_file()
+    # The settings the library chose from the data are recorded (this D4MORL set: theta 0 and the D4MORL eta).
+    assert cell["settings_from_data"]["kind"] == "multi-preference" and cell["settings_from_data"]["theta"] == 0.0
 
     longer = _task("mse")  # the same cell with a later checkpoint goes on from the stored model
     cell = lc.run_resumable(longer, embedded_dataset, store, tmp_path)
