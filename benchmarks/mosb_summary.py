@@ -28,7 +28,7 @@ from curve_report import DataSummary, curves, final_rows, report_methods
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl._io import write_text_atomic
-from sb3_prmorl.settings_from_data import choose_settings
+from sb3_prmorl.settings_from_data import choose_policy_settings
 
 #: The folders whose cells are the current MOSB data (``mosb_first_files`` holds data that cannot be made again).
 DEFAULT_RESULTS = ("mosb_d4rl_return", "mosb_defaults", "mosb_policy_files")
@@ -141,25 +141,29 @@ def resolved_settings(method: Method, data: BenchmarkData, returns: np.ndarray) 
     """
     The constructor arguments a PRMORL method trains with on data of these trajectory returns, once the library
     has chosen what it leaves to the data (theta, eta, actor settings:
-    :func:`~sb3_prmorl.settings_from_data.choose_settings`).
+    :func:`~sb3_prmorl.settings_from_data.choose_policy_settings`).
     """
     kwargs = data.model_kwargs(method)
     policy_kwargs = dict(kwargs.get("policy_kwargs", {}))
     given_actor = dict(policy_kwargs.get("actor_kwargs", {}))
-    policy_class = PRMORL.policy_aliases[method.policy]
-    choice = choose_settings(
+    choice = choose_policy_settings(
+        PRMORL.policy_aliases[method.policy],
         returns,
-        multi_preference_bc_scale=policy_class.default_bc_scale,
-        single_preference_bc_scale=policy_class.single_preference_bc_scale,
-        single_preference_actor_kwargs=policy_class.single_preference_actor_kwargs,
         theta=kwargs.get("theta"),
         bc_scale=kwargs.get("bc_scale"),
         actor_kwargs=given_actor,
+        lambda_from=kwargs.get("lambda_from"),
     )
     actor_kwargs = {**given_actor, **choice.actor_kwargs}
     if actor_kwargs:
         policy_kwargs["actor_kwargs"] = actor_kwargs
-    resolved = {**kwargs, "theta": choice.theta, "bc_scale": choice.bc_scale, "policy_kwargs": policy_kwargs}
+    resolved = {
+        **kwargs,
+        "theta": choice.theta,
+        "bc_scale": choice.bc_scale,
+        "lambda_from": choice.lambda_from,
+        "policy_kwargs": policy_kwargs,
+    }
     return {"policy": method.policy, **{key: value for key, value in resolved.items() if value != {}}}
 
 

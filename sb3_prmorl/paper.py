@@ -15,6 +15,7 @@ PAPER_SETTINGS: dict[str, Any] = {
     "lr_decay_steps": 1_000_000,  # cosine decay over the paper's 1e6 gradient steps
     "policy_delay": 2,
     "act_within_data_preferences": False,  # the paper acts at the preference given
+    "lambda_from": "critic",  # lambda = 1 / mean |w . Q|, TD3+BC's normalisation
 }
 
 #: eta of the paper on D4MORL data, per regulariser (the authors' code).

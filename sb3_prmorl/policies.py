@@ -542,6 +542,9 @@ class PRMORLPolicy(OfflineMOPolicy):
     single_preference_bc_scale: ClassVar[float] = 1.0
     #: Actor settings on single-preference data, unless given in ``policy_kwargs["actor_kwargs"]``.
     single_preference_actor_kwargs: ClassVar[dict[str, Any]] = {}
+    #: What lambda is taken from on single-preference data (``PRMORL(lambda_from=...)``); the paper's critic values
+    #: for a policy class that sets none.
+    single_preference_lambda_from: ClassVar[str] = "critic"
     #: The default gradient-norm clip (SPEC).
     default_max_grad_norm: ClassVar[float] = 100.0
     #: The default Adam learning rate of actor and critic (the paper's 3e-4).

@@ -31,7 +31,7 @@ from sb3_prmorl.policies import (
     pessimistic_values,
 )
 from sb3_prmorl.preferences import PREFERENCE_INPUTS, clip_preferences, preference_features
-from sb3_prmorl.settings_from_data import choose_settings
+from sb3_prmorl.settings_from_data import choose_policy_settings
 
 logger = logging.getLogger(__name__)
 
@@ -128,7 +128,9 @@ class PRMORL(OfflineMOAlgorithm):
         the Q term's pull against imitation weakens as it trains on; ``"returns"``: ``1 / mean|w . G|`` of the
         batch, with ``G`` the data's own discounted returns from its states
         (:func:`~sb3_prmorl.buffers.discounted_returns_to_go`), the values a critic of the data converges to,
-        fixed from the first step, so that the trade-off ``eta`` sets stays the same however long it trains
+        fixed from the first step, so that the trade-off ``eta`` sets stays the same however long it trains.
+        ``None`` (the default) chooses it with eta: the policy's ``single_preference_lambda_from`` on
+        single-preference data where eta is left to the data too (Flow: ``"returns"``), else ``"critic"``
     :param n_diffusion_steps: denoising steps T of the Diffusion policy; ``None``:
         ``policy_kwargs["actor_kwargs"]["n_steps"]`` where given, else
         :data:`~sb3_prmorl.diffusion.DEFAULT_DIFFUSION_STEPS` (the paper's 5); given both ways, the two must agree
@@ -197,7 +199,7 @@ class PRMORL(OfflineMOAlgorithm):
         max_grad_norm: float | None = None,
         n_critics: int = 2,
         actor_value: str = "first",
-        lambda_from: str = "critic",
+        lambda_from: str | None = None,
         n_diffusion_steps: int | None = None,
         n_action_candidates: int = 50,
         n_flow_steps: int | None = None,
@@ -263,8 +265,8 @@ class PRMORL(OfflineMOAlgorithm):
             raise ValueError(f"actor_value must be one of {ACTOR_VALUES}, got {actor_value!r}")
         self.n_critics = n_critics
         self.actor_value = actor_value
-        if lambda_from not in LAMBDA_SOURCES:
-            raise ValueError(f"lambda_from must be one of {LAMBDA_SOURCES}, got {lambda_from!r}")
+        if lambda_from is not None and lambda_from not in LAMBDA_SOURCES:
+            raise ValueError(f"lambda_from must be one of {LAMBDA_SOURCES} or None, got {lambda_from!r}")
         self.lambda_from = lambda_from
         actor_steps = (policy_kwargs or {}).get("actor_kwargs", {}).get("n_steps")
         self.n_diffusion_steps = _chain_steps(
@@ -335,23 +337,22 @@ class PRMORL(OfflineMOAlgorithm):
 
     def _choose_settings_from_data(self) -> None:
         """
-        Fill in theta, eta and actor settings left to the data (``None``), from the first data the model is given;
-        a model keeps its choice after (in its file too), whatever data it is given later.
+        Fill in theta, eta, lambda's source and actor settings left to the data (``None``), from the first data the
+        model is given; a model keeps its choice after (in its file too), whatever data it is given later.
         """
         if self.settings_from_data is not None:
             return
         assert self.dataset is not None
         actor_kwargs = dict(self.policy_kwargs.get("actor_kwargs", {}))
-        choice = choose_settings(
+        choice = choose_policy_settings(
+            self.policy_class,
             self.dataset.trajectory_returns(),
-            multi_preference_bc_scale=self.policy_class.default_bc_scale,
-            single_preference_bc_scale=self.policy_class.single_preference_bc_scale,
-            single_preference_actor_kwargs=self.policy_class.single_preference_actor_kwargs,
             theta=self.theta,
             bc_scale=self.bc_scale,
             actor_kwargs=actor_kwargs,
+            lambda_from=self.lambda_from,
         )
-        self.theta, self.bc_scale = choice.theta, choice.bc_scale
+        self.theta, self.bc_scale, self.lambda_from = choice.theta, choice.bc_scale, choice.lambda_from
         if choice.actor_kwargs:
             self.policy_kwargs = {**self.policy_kwargs, "actor_kwargs": {**actor_kwargs, **choice.actor_kwargs}}
         self.settings_from_data = choice.to_dict()

@@ -75,6 +75,7 @@ class SettingsFromData:
     :param bc_scale: the behaviour-cloning scale eta chosen
     :param actor_kwargs: keyword arguments of the actor chosen (the CVAE's latent clip on single-preference data)
     :param chosen: the names of the settings that were left to the data (the others were given explicitly)
+    :param lambda_from: what the Q term's normaliser lambda is taken from (``PRMORL(lambda_from=...)``)
     """
 
     kind: DataKind
@@ -83,10 +84,11 @@ class SettingsFromData:
     bc_scale: float
     actor_kwargs: dict[str, Any]
     chosen: tuple[str, ...]
+    lambda_from: str = "critic"
 
     def summary(self) -> str:
         """One line for the log: the kind, the evidence and what was set from it."""
-        values = {"theta": self.theta, "bc_scale": self.bc_scale, **self.actor_kwargs}
+        values = {"theta": self.theta, "bc_scale": self.bc_scale, "lambda_from": self.lambda_from, **self.actor_kwargs}
         settings = ", ".join(f"{name}={values[name]}" for name in self.chosen)
         return (
             f"{self.kind} data (behaviour-preference spread {self.spread:.3f}, threshold "
@@ -118,9 +120,11 @@ def choose_settings(
     theta: float | None = None,
     bc_scale: float | None = None,
     actor_kwargs: dict[str, Any] | None = None,
+    single_preference_lambda_from: str = "critic",
+    lambda_from: str | None = None,
 ) -> SettingsFromData:
     """
-    Choose theta and eta for a dataset, keeping those given explicitly.
+    Choose theta, eta, the actor's settings and lambda's source for a dataset, keeping those given explicitly.
 
     :param returns: the dataset's trajectory returns, shape ``(n_trajectories, n_objectives)``
     :param multi_preference_bc_scale: the regulariser's eta on multi-preference data (the paper's D4MORL value)
@@ -129,6 +133,9 @@ def choose_settings(
     :param theta: an explicit theta (kept), or ``None`` to choose it
     :param bc_scale: an explicit eta (kept), or ``None`` to choose it
     :param actor_kwargs: the actor settings given explicitly (kept); the others are chosen only with eta
+    :param single_preference_lambda_from: the regulariser's source of lambda on single-preference data
+    :param lambda_from: an explicit source of lambda (kept), or ``None`` to choose it: with eta, as eta's scale
+        depends on it (an explicit eta keeps the paper's ``"critic"``)
     :return: the choice
     """
     kind, spread = data_kind(returns)
@@ -143,7 +150,13 @@ def choose_settings(
         for name, value in (single_preference_actor_kwargs or {}).items()
         if single and bc_scale is None and name not in given
     }
-    chosen = (*(["theta"] if theta is None else []), *(["bc_scale"] if bc_scale is None else []), *chosen_actor_kwargs)
+    chosen_lambda = single_preference_lambda_from if single and bc_scale is None else "critic"
+    chosen = (
+        *(["theta"] if theta is None else []),
+        *(["bc_scale"] if bc_scale is None else []),
+        *(["lambda_from"] if lambda_from is None else []),
+        *chosen_actor_kwargs,
+    )
     return SettingsFromData(
         kind=kind,
         spread=spread,
@@ -151,4 +164,38 @@ def choose_settings(
         bc_scale=chosen_scale if bc_scale is None else float(bc_scale),
         actor_kwargs=chosen_actor_kwargs,
         chosen=tuple(chosen),
+        lambda_from=chosen_lambda if lambda_from is None else lambda_from,
+    )
+
+
+def choose_policy_settings(
+    policy_class: type,
+    returns: np.ndarray,
+    theta: float | None = None,
+    bc_scale: float | None = None,
+    actor_kwargs: dict[str, Any] | None = None,
+    lambda_from: str | None = None,
+) -> SettingsFromData:
+    """
+    :func:`choose_settings` with a regulariser's own values for each kind of data: what ``PRMORL(policy, ...)``
+    chooses for data of these returns.
+
+    :param policy_class: a :class:`~sb3_prmorl.policies.PRMORLPolicy` subclass (its ``default_bc_scale``,
+        ``single_preference_bc_scale``, ``single_preference_actor_kwargs`` and ``single_preference_lambda_from``)
+    :param returns: the dataset's trajectory returns, shape ``(n_trajectories, n_objectives)``
+    :param theta: as :func:`choose_settings`
+    :param bc_scale: as :func:`choose_settings`
+    :param actor_kwargs: as :func:`choose_settings`
+    :param lambda_from: as :func:`choose_settings`
+    """
+    return choose_settings(
+        returns,
+        multi_preference_bc_scale=policy_class.default_bc_scale,
+        single_preference_bc_scale=policy_class.single_preference_bc_scale,
+        single_preference_actor_kwargs=policy_class.single_preference_actor_kwargs,
+        theta=theta,
+        bc_scale=bc_scale,
+        actor_kwargs=actor_kwargs,
+        single_preference_lambda_from=policy_class.single_preference_lambda_from,
+        lambda_from=lambda_from,
     )

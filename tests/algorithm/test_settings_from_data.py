@@ -75,7 +75,8 @@ def test_each_kind_gets_its_settings() -> None:
     assert (single.theta, single.bc_scale) == (1.0, MSEPolicy.single_preference_bc_scale)
     assert single.replay_buffer.theta == 1.0
     assert single.settings_from_data["kind"] == "single-preference"
-    assert single.settings_from_data["chosen"] == ["theta", "bc_scale"]
+    assert single.settings_from_data["chosen"] == ["theta", "bc_scale", "lambda_from"]
+    assert single.lambda_from == MSEPolicy.single_preference_lambda_from
     multi = PRMORL("MSEPolicy", dataset=_dataset(multi_preference_returns()), seed=0)
     assert (multi.theta, multi.bc_scale) == (0.0, MSEPolicy.default_bc_scale)
     assert multi.replay_buffer.theta == 0.0
@@ -100,12 +101,13 @@ def test_explicit_arguments_win() -> None:
     data = _dataset(single_preference_returns())
     model = PRMORL("CVAEPolicy", dataset=data, theta=0.0, bc_scale=7.0, seed=0)
     assert (model.theta, model.bc_scale, model.replay_buffer.theta) == (0.0, 7.0, 0.0)
-    assert model.settings_from_data["chosen"] == []
+    # lambda's source, left to the data with an explicit eta, stays the paper's.
+    assert model.settings_from_data["chosen"] == ["lambda_from"] and model.lambda_from == "critic"
     # An explicit eta keeps the actor as given: no latent clip.
     assert not model.policy.actor.clip_posterior_latents
     half = PRMORL("MSEPolicy", dataset=data, bc_scale=3.0, seed=0)
     assert (half.theta, half.bc_scale) == (1.0, 3.0)
-    assert half.settings_from_data["chosen"] == ["theta"]
+    assert half.settings_from_data["chosen"] == ["theta", "lambda_from"]
     kept = choose_settings(
         single_preference_returns(),
         multi_preference_bc_scale=50.0,
@@ -114,6 +116,27 @@ def test_explicit_arguments_win() -> None:
         actor_kwargs={"clip_posterior_latents": False},
     )
     assert kept.actor_kwargs == {} and "clip_posterior_latents" not in kept.chosen
+
+
+def test_lambda_s_source_is_chosen_with_eta_and_an_explicit_one_wins() -> None:
+    def choice(**given):
+        return choose_settings(
+            single_preference_returns() if given.pop("single", True) else multi_preference_returns(),
+            multi_preference_bc_scale=50.0,
+            single_preference_bc_scale=0.1,
+            single_preference_lambda_from="returns",
+            **given,
+        )
+
+    assert choice().lambda_from == "returns" and "lambda_from" in choice().chosen
+    assert choice(single=False).lambda_from == "critic"
+    # eta's scale depends on lambda: an explicit eta keeps the paper's lambda, unless lambda is given too.
+    assert choice(bc_scale=2.0).lambda_from == "critic"
+    assert choice(bc_scale=2.0, lambda_from="returns").lambda_from == "returns"
+    assert (
+        choice(lambda_from="critic").lambda_from == "critic"
+        and "lambda_from" not in choice(lambda_from="critic").chosen
+    )
 
 
 def test_the_choice_is_logged_in_one_line(caplog: pytest.LogCaptureFixture) -> None:
