@@ -304,6 +304,12 @@ def _prmorl(label: str, policy: str, base: str, **kwargs: Any) -> Method:
     return Method(label, PRMORL, policy, base, kwargs)
 
 
+#: The Flow policy's single-preference defaults until 2026-12-25 were eta 1 with the critic's lambda; the MOSB
+#: variants measured on them give that eta explicitly, so that they train as their cells did (an explicit eta keeps
+#: the critic's lambda: :func:`sb3_prmorl.settings_from_data.choose_settings`). They ran on single-preference data
+#: only, where the pin changes nothing.
+FLOW_ETA1: dict[str, Any] = {"bc_scale": 1.0}
+
 #: Method name -> :class:`Method`. Variants are the base method's name with a suffix.
 METHODS: dict[str, Method] = {
     "mse": _prmorl("PRMORL MSE", "MSEPolicy", "mse"),
@@ -322,30 +328,35 @@ METHODS: dict[str, Method] = {
     # 5k steps (benchmarks/preference_sweep.py): with tau 0.005 the target network takes about 1 / tau steps per
     # Bellman backup, so 5k steps see some 25 steps ahead, too few to foresee a fall. tau 0.05 backs up 10x faster.
     "flow-defaults-tau0.05": Method(
-        "PRMORL Flow, library defaults, tau 0.05", PRMORL, "FlowPolicy", "flow", {"tau": 0.05}, library_defaults=True
+        "PRMORL Flow, eta 1, tau 0.05", PRMORL, "FlowPolicy", "flow", {"tau": 0.05, **FLOW_ETA1}, library_defaults=True
     ),
     # The same lead through the targets: 10-step returns along the data reach 10x further per backup.
     "flow-defaults-nstep10": Method(
-        "PRMORL Flow, library defaults, 10-step targets",
+        "PRMORL Flow, eta 1, 10-step targets",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"n_steps": 10},
+        {"n_steps": 10, **FLOW_ETA1},
         library_defaults=True,
     ),
     # ReBRAC's layer-normalised critic: features, and so the values extrapolated to actions far from the data, stay
     # bounded.
     "flow-defaults-ln": Method(
-        "PRMORL Flow, library defaults, critic LayerNorm",
+        "PRMORL Flow, eta 1, critic LayerNorm",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"policy_kwargs": {"critic_layer_norm": True}},
+        {"policy_kwargs": {"critic_layer_norm": True}, **FLOW_ETA1},
         library_defaults=True,
     ),
     # Flow's single-preference eta (1) was never tuned; MSE's best on MOSB HalfCheetah medium is 0.1.
     "flow-defaults-eta0.1": Method(
-        "PRMORL Flow, library defaults, eta 0.1", PRMORL, "FlowPolicy", "flow", {"bc_scale": 0.1}, library_defaults=True
+        "PRMORL Flow, eta 0.1, the critic's lambda",
+        PRMORL,
+        "FlowPolicy",
+        "flow",
+        {"bc_scale": 0.1},
+        library_defaults=True,
     ),
     # lambda from the data's discounted returns rather than the critic's values: on Walker2d medium the critic's
     # values doubled from 5k to 10k, lambda halved with them and the actor went back to the falling data. Fixed,
@@ -364,22 +375,22 @@ METHODS: dict[str, Method] = {
     # eta 1 the share is w_bc itself, so w_bc drawn from U(0.02, 1) trains both ranges evenly, with lambda from the
     # data's returns so that the trade-off does not move as the critic's values grow.
     "flow-returns-wmin0.02": Method(
-        "PRMORL Flow, lambda from the data's returns, w_bc from 0.02",
+        "PRMORL Flow, lambda from the data's returns, eta 1, w_bc from 0.02",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"lambda_from": "returns", "bc_weight_min": 0.02},
+        {"lambda_from": "returns", "bc_weight_min": 0.02, **FLOW_ETA1},
         library_defaults=True,
     ),
     # On MOSB Hopper medium the one-step policy fell at every w_bc (Hv 0.11 to 0.12e7 at 10k) where its own behaviour
     # flow reached the data's front (1.31 to 1.33e7; flow_imitation_end/): the residual actor acts as the flow plus
     # (1 - w_bc) times a learned correction, so adaptation always has the flow itself at w_bc = 1.
     "flow-residual": Method(
-        "PRMORL Flow, library defaults, residual on the flow",
+        "PRMORL Flow, eta 1, residual on the flow",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"policy_kwargs": {"actor_kwargs": {"residual": True}}},
+        {"policy_kwargs": {"actor_kwargs": {"residual": True}}, **FLOW_ETA1},
         library_defaults=True,
     ),
     "flow-returns-eta0.1-residual": Method(
@@ -393,7 +404,7 @@ METHODS: dict[str, Method] = {
     # eta 0.1's Walker2d medium front rose to 1.50 D at 20k and fell by 35k as the critic's values ran away (mean Q
     # 305 at 21k to 4,178 at 35k, the data's discounted return 302): ReBRAC's two critic stabilisers against it.
     "flow-defaults-eta0.1-ln": Method(
-        "PRMORL Flow, library defaults, eta 0.1, critic LayerNorm",
+        "PRMORL Flow, eta 0.1, the critic's lambda, critic LayerNorm",
         PRMORL,
         "FlowPolicy",
         "flow",
@@ -401,7 +412,7 @@ METHODS: dict[str, Method] = {
         library_defaults=True,
     ),
     "flow-defaults-eta0.1-criticbc0.1": Method(
-        "PRMORL Flow, library defaults, eta 0.1, critic penalty 0.1",
+        "PRMORL Flow, eta 0.1, the critic's lambda, critic penalty 0.1",
         PRMORL,
         "FlowPolicy",
         "flow",
@@ -411,42 +422,42 @@ METHODS: dict[str, Method] = {
     # ReBRAC's critic-side penalty, at its Walker2d-medium beta (0.1): a target action far from the data's next
     # action is worth less, so the values the actor climbs stay near the data's where it would leave them.
     "flow-defaults-criticbc0.1": Method(
-        "PRMORL Flow, library defaults, critic penalty 0.1",
+        "PRMORL Flow, eta 1, critic penalty 0.1",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"critic_bc_scale": 0.1},
+        {"critic_bc_scale": 0.1, **FLOW_ETA1},
         library_defaults=True,
     ),
     # The same pessimism at the default two critics, at 0.83 of the default's steps per second rather than 0.42.
     "flow-defaults-min": Method(
-        "PRMORL Flow, library defaults, actor on the critics' min",
+        "PRMORL Flow, eta 1, actor on the critics' min",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"actor_value": "min"},
+        {"actor_value": "min", **FLOW_ETA1},
         library_defaults=True,
     ),
     # SAC-N's pessimism on the actor's side: five critics, and the actor climbs the lowest member's w . Q, so
     # actions far from the data, where the members disagree, are worth less (the Walker2d medium front fell from 5k
     # to 10k). Ten critics ran at a fifth of the default's steps per second on 2 cores, five at 0.42.
     "flow-defaults-ens5min": Method(
-        "PRMORL Flow, library defaults, 5 critics, actor on their min",
+        "PRMORL Flow, eta 1, 5 critics, actor on their min",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"n_critics": 5, "actor_value": "min"},
+        {"n_critics": 5, "actor_value": "min", **FLOW_ETA1},
         library_defaults=True,
     ),
     # The Walker2d medium front peaked at 5k and fell by 10k with every pessimism tried: the learning rate decayed
     # to 0 along a cosine by 20k (IQL's and ReBRAC's actor schedule) lets the networks settle where they are
     # rather than drift on, at 0.85 of the rate at 5k and half of it at 10k.
     "flow-defaults-cosine20k": Method(
-        "PRMORL Flow, library defaults, learning rate cosine to 0 at 20k",
+        "PRMORL Flow, eta 1, learning rate cosine to 0 at 20k",
         PRMORL,
         "FlowPolicy",
         "flow",
-        {"lr_decay_steps": 20_000},
+        {"lr_decay_steps": 20_000, **FLOW_ETA1},
         library_defaults=True,
     ),
     "mse-paper": Method("PRMORL MSE, paper settings", PRMORL, "MSEPolicy", "mse", paper=True),

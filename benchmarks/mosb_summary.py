@@ -50,6 +50,10 @@ TARGET_RATIO = {
     "mosb-walker2d-medium-replay": 1.4,
     "mosb-halfcheetah-medium-replay": 2.2,
 }
+#: The kinds of data on which a regulariser's library defaults changed before cells recorded the settings chosen
+#: from their data: its ``-defaults`` cells on such data without that record ran the older defaults. The Flow
+#: policy's single-preference defaults were eta 1 with the critic's lambda until 2026-12-25.
+DEFAULTS_CHANGED: dict[str, tuple[str, ...]] = {"flow": ("single-preference",)}
 #: The share of the best configuration's Hv that the library's defaults must reach (issue 38).
 DEFAULTS_SHARE = 0.9
 #: Seeds a configuration needs to be ranked.
@@ -167,22 +171,48 @@ def resolved_settings(method: Method, data: BenchmarkData, returns: np.ndarray) 
     return {"policy": method.policy, **{key: value for key, value in resolved.items() if value != {}}}
 
 
+def ran_current_defaults(base: str, cells: list[dict[str, Any]], data: BenchmarkData, returns: np.ndarray) -> bool:
+    """
+    Whether ``<base>-defaults`` cells trained with the library's defaults of this checkout: by the settings they
+    record as chosen from the data, or, for cells older than that record, unless those defaults have changed
+    since on this kind of data (:data:`DEFAULTS_CHANGED`).
+    """
+    current = choose_policy_settings(PRMORL.policy_aliases[METHODS[f"{base}-defaults"].policy], returns)
+    wanted = (current.theta, current.bc_scale, current.lambda_from, current.actor_kwargs)
+    for cell in cells:
+        record = cell.get("settings_from_data")
+        if record is None:
+            if current.kind in DEFAULTS_CHANGED.get(base, ()):
+                return False
+        elif (
+            record["theta"],
+            record["bc_scale"],
+            record.get("lambda_from", "critic"),
+            record["actor_kwargs"],
+        ) != wanted:
+            return False
+    return True
+
+
 def defaults_entry(
     base: str, found: dict[str, Entry], cells: list[dict[str, Any]], data: BenchmarkData, returns: np.ndarray
 ) -> tuple[Entry | None, str]:
     """
-    What ``PRMORL(<base>'s policy, env, dataset=...)`` gives: the ``<base>-defaults`` cells, else those of a registry
-    variant that trains with exactly the same settings on these data (its name the second value), else ``None``.
+    What ``PRMORL(<base>'s policy, env, dataset=...)`` gives: the ``<base>-defaults`` cells where they ran this
+    checkout's defaults, else those of a registry variant that trains with exactly the same settings on these data
+    (its name the second value), else ``None``.
     """
     defaults = f"{base}-defaults"
-    if defaults in found:
+    own = [cell for cell in cells if cell["method"] == defaults]
+    if defaults in found and ran_current_defaults(base, own, data, returns):
         return found[defaults], ""
     wanted = resolved_settings(METHODS[defaults], data, returns)
     methods = report_methods(cells)
     for name, entry in sorted(found.items()):
         method = methods[name]
-        if method.is_prmorl and method.base == base and resolved_settings(method, data, returns) == wanted:
-            return entry, name
+        if name != defaults and method.is_prmorl and method.base == base:
+            if resolved_settings(method, data, returns) == wanted:
+                return entry, name
     return None, ""
 
 

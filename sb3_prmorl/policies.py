@@ -723,15 +723,22 @@ class FlowPolicy(PRMORLPolicy):
     a one-step policy ``mu(s, w_hat, z)`` distilled from it, both 3 x 256 GELU (FQL's activation) on ``[state,
     preference features]``. The Q term and acting use ``mu`` alone: one forward pass per state, at ``z = 0`` when
     deterministic and ``z ~ N(0, I)`` otherwise. The behaviour term ``L_bc`` is the flow-matching loss plus the
-    distillation loss ``||mu(s, z) - flow(s, z)||^2``.
+    distillation loss ``||mu(s, z) - flow(s, z)||^2``. On single-preference data, with eta and ``lambda_from`` left to
+    the data, it trains with eta 0.1 and lambda from the data's discounted returns
+    (:mod:`sb3_prmorl.settings_from_data`).
     """
 
     actor_class = FlowActor
-    # Unmeasured leads, to settle with 3 seeds: the distillation term is a squared action error on MSE's scale (the
-    # flow-matching term trains another network and barely moves the balance), so MSE's D4MORL eta, and on
-    # single-preference data the CVAE and Diffusion value 1.
+    # An unmeasured lead on multi-preference data: the distillation term is a squared action error on MSE's scale
+    # (the flow-matching term trains another network and barely moves the balance), so MSE's D4MORL eta.
     default_bc_scale = 50.0
-    single_preference_bc_scale = 1.0
+    # On single-preference data, eta 0.1 with lambda from the data's returns (a trade-off that does not drift as the
+    # critic's values grow), where it was eta 1 with the critic's lambda until 2026-12-25. MOSB medium, 3 seeds
+    # (docs/benchmarks/mosb.md): Walker2d 0.81e7 at 20k and 0.69e7 at 35k against 0.35e7 at 20k; Hopper 1.32e7 at
+    # 20k against 1.18e7 at 5k (one seed 1.17e7 at 20k); HalfCheetah 1.43e7 at 10k (one seed) against 1.19e7. On
+    # Hopper its fronts swing from seed to seed before 20k (0.12 to 1.36e7 at 5k and 10k).
+    single_preference_bc_scale = 0.1
+    single_preference_lambda_from = "returns"
     # FQL updates its actor at every critic step; so do the MSE and Diffusion defaults here.
     default_policy_delay = 1
 

@@ -9,7 +9,7 @@ import pytest
 
 from sb3_prmorl import PRMORL
 from sb3_prmorl.data import MODataset
-from sb3_prmorl.policies import CVAEPolicy, MSEPolicy
+from sb3_prmorl.policies import CVAEPolicy, FlowPolicy, MSEPolicy
 from sb3_prmorl.settings_from_data import (
     SINGLE_PREFERENCE_SPREAD,
     behaviour_preference_spread,
@@ -95,6 +95,21 @@ def test_the_cvae_actor_gets_its_latent_clip_on_single_preference_data_only() ->
     later.set_dataset(_dataset(single_preference_returns()))
     assert later.settings_from_data["kind"] == "single-preference" and later.replay_buffer.theta == 1.0
     assert later.policy.actor.clip_posterior_latents and later.policy.actor_target.clip_posterior_latents
+
+
+def test_the_flow_policy_takes_lambda_from_the_returns_on_single_preference_data_only() -> None:
+    single = PRMORL("FlowPolicy", dataset=_dataset(single_preference_returns()), seed=0)
+    assert (single.theta, single.bc_scale, single.lambda_from) == (1.0, 0.1, "returns")
+    # The actor's Q term is normalised by the batch's returns, not by the critic's values.
+    batch = single.replay_buffer.sample(16)
+    _, _, scale = single._actor_loss(batch, single._conditions(batch.observations, batch.preferences, batch.bc_weights))
+    expected = 1.0 / (batch.returns_to_go * batch.preferences).sum(dim=1).abs().mean()
+    assert scale.item() == pytest.approx(expected.item(), rel=1e-6)
+    multi = PRMORL("FlowPolicy", dataset=_dataset(multi_preference_returns()), seed=0)
+    assert (multi.theta, multi.bc_scale, multi.lambda_from) == (0.0, FlowPolicy.default_bc_scale, "critic")
+    assert multi.replay_buffer.returns_to_go is None
+    # An explicit eta keeps the paper's lambda.
+    assert PRMORL("FlowPolicy", dataset=_dataset(single_preference_returns()), bc_scale=1.0).lambda_from == "critic"
 
 
 def test_explicit_arguments_win() -> None:
