@@ -735,7 +735,7 @@ class FlowPolicy(PRMORLPolicy):
     # On single-preference data, eta 0.1 with lambda from the data's returns (a trade-off that does not drift as the
     # critic's values grow), where it was eta 1 with the critic's lambda until 2026-12-25. MOSB medium, 3 seeds
     # (docs/benchmarks/mosb.md): Walker2d 0.81e7 at 20k and 0.69e7 at 35k against 0.35e7 at 20k; Hopper 1.32e7 at
-    # 20k against 1.18e7 at 5k (one seed 1.17e7 at 20k); HalfCheetah 1.43e7 at 10k (one seed) against 1.19e7. On
+    # 20k against 1.18e7 at 5k (one seed 1.17e7 at 20k); HalfCheetah 1.53e7 at 10k against 1.19e7. On
     # Hopper its fronts swing from seed to seed before 20k (0.12 to 1.36e7 at 5k and 10k).
     single_preference_bc_scale = 0.1
     single_preference_lambda_from = "returns"
