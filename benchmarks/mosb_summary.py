@@ -94,9 +94,8 @@ class Entry:
         return text
 
 
-def entries(cells: list[dict[str, Any]], dataset: str) -> dict[str, Entry]:
-    """Each method's :class:`Entry` on ``dataset``."""
-    methods = report_methods(cells)
+def entries(cells: list[dict[str, Any]], dataset: str, methods: dict[str, Method]) -> dict[str, Entry]:
+    """Each method's :class:`Entry` on ``dataset`` (``methods``: :func:`~curve_report.report_methods` of ``cells``)."""
     found = {}
     for (name, method), points in curves(cells).items():
         final = final_rows(points) if name == dataset else None
@@ -171,7 +170,7 @@ def resolved_settings(method: Method, data: BenchmarkData, returns: np.ndarray) 
     return {"policy": method.policy, **{key: value for key, value in resolved.items() if value != {}}}
 
 
-def ran_current_defaults(base: str, cells: list[dict[str, Any]], data: BenchmarkData, returns: np.ndarray) -> bool:
+def ran_current_defaults(base: str, cells: list[dict[str, Any]], returns: np.ndarray) -> bool:
     """
     Whether ``<base>-defaults`` cells trained with the library's defaults of this checkout: by the settings they
     record as chosen from the data, or, for cells older than that record, unless those defaults have changed
@@ -195,7 +194,12 @@ def ran_current_defaults(base: str, cells: list[dict[str, Any]], data: Benchmark
 
 
 def defaults_entry(
-    base: str, found: dict[str, Entry], cells: list[dict[str, Any]], data: BenchmarkData, returns: np.ndarray
+    base: str,
+    found: dict[str, Entry],
+    cells: list[dict[str, Any]],
+    methods: dict[str, Method],
+    data: BenchmarkData,
+    returns: np.ndarray,
 ) -> tuple[Entry | None, str]:
     """
     What ``PRMORL(<base>'s policy, env, dataset=...)`` gives: the ``<base>-defaults`` cells where they ran this
@@ -204,10 +208,9 @@ def defaults_entry(
     """
     defaults = f"{base}-defaults"
     own = [cell for cell in cells if cell["method"] == defaults]
-    if defaults in found and ran_current_defaults(base, own, data, returns):
+    if defaults in found and ran_current_defaults(base, own, returns):
         return found[defaults], ""
     wanted = resolved_settings(METHODS[defaults], data, returns)
-    methods = report_methods(cells)
     for name, entry in sorted(found.items()):
         method = methods[name]
         if name != defaults and method.is_prmorl and method.base == base:
@@ -216,9 +219,8 @@ def defaults_entry(
     return None, ""
 
 
-def best_prmorl(found: dict[str, Entry], cells: list[dict[str, Any]]) -> Entry | None:
+def best_prmorl(found: dict[str, Entry], methods: dict[str, Method]) -> Entry | None:
     """The PRMORL configuration with the highest mean Hv among those with :data:`MIN_SEEDS` seeds or more."""
-    methods = report_methods(cells)
     ranked = [e for e in found.values() if methods[e.method].is_prmorl and len(e.hv) >= MIN_SEEDS]
     return max(ranked, key=lambda e: e.mean, default=None)
 
@@ -267,8 +269,9 @@ def summary_lines(folders: Sequence[Path]) -> list[str]:
         source = sources[name]
         cells, summary = source.cells, source.summary
         front = summary.behaviour_hv
-        found = entries(cells, name)
-        best = best_prmorl(found, cells)
+        methods = report_methods(cells)
+        found = entries(cells, name, methods)
+        best = best_prmorl(found, methods)
         baselines = [found.get(method) for method, _ in BASELINES]
         target = TARGET_RATIO.get(name)
         reached = "-" if target is None or best is None else ("met" if best.mean / front >= target else "missed")
@@ -286,7 +289,8 @@ def summary_lines(folders: Sequence[Path]) -> list[str]:
         ]
         against.append("| " + " | ".join(columns) + " |")
         chosen = [
-            defaults_entry(base, found, cells, DATASETS[name], summary.trajectory_returns) for base, _ in REGULARISERS
+            defaults_entry(base, found, cells, methods, DATASETS[name], summary.trajectory_returns)
+            for base, _ in REGULARISERS
         ]
         rows = [entry for entry, _ in chosen if entry is not None]
         best_default = max(rows, key=lambda e: e.mean, default=None)
@@ -295,14 +299,12 @@ def summary_lines(folders: Sequence[Path]) -> list[str]:
             "-" if entry is None else entry.ratio(front) + (f" (as `{same}`)" if same else "") for entry, same in chosen
         ]
         defaults.append(f"| {name} | " + " | ".join(texts) + f" | {share} |")
-    commits = sorted(
-        {cell["code"]["commit"][:8] for source in sources.values() for cell in source.cells}
-    )  # fmt: skip
+    commits = {cell["code"]["commit"][:8] for source in sources.values() for cell in source.cells}
     return [
         "# MOSB against the paper's ratios to D",
         "",
         "Made by `python benchmarks/mosb_summary.py` from the cells of "
-        + ", ".join(f"`{Path(folder).name}/`" for folder in folders)
+        + ", ".join(f"`{folder.name}/`" for folder in folders)
         + ". Hv as a ratio to the data's own front D (ours: our regenerated files; the paper's: D4RL's), mean ± "
         f"std over seeds, at the largest step all of a configuration's seeds reached; the best PRMORL row ranks "
         f"configurations with {MIN_SEEDS} seeds or more; 'ahead' is a lead larger than the two seed stds together. "

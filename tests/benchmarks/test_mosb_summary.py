@@ -61,9 +61,9 @@ def test_defaults_cells_count_only_where_they_ran_this_checkout_s_defaults() -> 
     single, multi = single_preference_returns(), multi_preference_returns()
     record = _model("flow-defaults", single).settings_from_data
     # A cell that records the settings it ran counts while they are the defaults; one with older ones does not.
-    assert ran_current_defaults("flow", [{"settings_from_data": record}], WALKER2D, single)
-    assert not ran_current_defaults("flow", [{"settings_from_data": {**record, "bc_scale": 1.0}}], WALKER2D, single)
+    assert ran_current_defaults("flow", [{"settings_from_data": record}], single)
+    assert not ran_current_defaults("flow", [{"settings_from_data": {**record, "bc_scale": 1.0}}], single)
     # A cell from before the record: the Flow defaults have changed on single-preference data, not on the others.
-    assert not ran_current_defaults("flow", [{}], WALKER2D, single)
-    assert ran_current_defaults("flow", [{}], WALKER2D, multi)
-    assert ran_current_defaults("mse", [{}], WALKER2D, single)
+    assert not ran_current_defaults("flow", [{}], single)
+    assert ran_current_defaults("flow", [{}], multi)
+    assert ran_current_defaults("mse", [{}], single)
